@@ -1,0 +1,205 @@
+"""``mas-bdd bench``: sweep spec files (or a family over numbers of agents) × methods × γ
+× repeated runs, each run in a fresh process under a time and memory cap, and write
+NAME.json, NAME.csv, NAME.md and plots.
+
+Exit status: 0 every run ended (ok, unrealisable, timeout or out-of-memory), 1 some run
+failed with an error, 2 bad input (one line on standard error).
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from pathlib import Path
+from typing import Any
+
+from mas_bdd.bench.executors import EXECUTORS, ExecutorError, default_workers, open_executor
+from mas_bdd.bench.grid import METHODS, BenchError, Input, build_tasks, family_inputs, spec_input
+from mas_bdd.bench.isolate import Limits
+from mas_bdd.bench.machine import machine_info
+from mas_bdd.bench.plots import plot_all
+from mas_bdd.bench.records import medians
+from mas_bdd.bench.report import markdown, write_all
+
+
+def _number(kind: type, check, what: str):
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        if not check(value):
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text}")
+        return value
+    return parse
+
+
+_gamma = _number(float, lambda g: 0 < g < 1, "a number in the open interval (0, 1)")
+_positive = _number(float, lambda v: v > 0, "a positive number")
+_runs = _number(int, lambda n: n >= 1, "an integer of at least 1")
+_agents = _number(int, lambda n: True, "an integer")
+_seed = _number(int, lambda n: n >= 0, "a non-negative integer")
+
+
+def add_bench_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add ``bench`` to the ``mas-bdd`` subcommands."""
+    from mas_bdd.io.families import FAMILIES
+
+    p = subparsers.add_parser(
+        "bench", help="benchmark sweep: specs × methods × γ × runs, in fresh processes",
+        description=__doc__.split("\n\n")[0].replace("``", ""))
+    p.add_argument("specs", nargs="*", metavar="SPEC", help="spec files")
+    p.add_argument("--family", default=None,
+                   help=f"also a generated family ({', '.join(sorted(FAMILIES))}) ...")
+    p.add_argument("--agents", type=_agents, nargs="+", default=None, metavar="N",
+                   help="... for these numbers of agents")
+    p.add_argument("--methods", nargs="+", choices=METHODS, default=list(METHODS),
+                   help="methods (default: both)")
+    p.add_argument("--gammas", type=_gamma, nargs="+", default=None, metavar="G",
+                   help="values of the barrier's γ in (0, 1) (default: each spec's own)")
+    p.add_argument("--runs", type=_runs, default=3, help="runs per point (default 3)")
+    p.add_argument("--timeout", type=_positive, default=900.0, metavar="SECONDS",
+                   help="wall-clock cap per run, then status timeout (default 900)")
+    p.add_argument("--memory", type=_positive, default=None, metavar="GB",
+                   help="memory cap per run in GiB (address space and resident memory), "
+                   "then status out-of-memory (default: none)")
+    p.add_argument("--executor", choices=EXECUTORS, default="process",
+                   help="where runs go: one after another, a local process pool "
+                   "(default), or Dask")
+    p.add_argument("--workers", type=_runs, default=None, metavar="K",
+                   help="concurrent runs of the process pool or Dask LocalCluster "
+                   "(default: the CPU count)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="a running Dask scheduler (with --executor dask; default: a "
+                   "LocalCluster)")
+    p.add_argument("--out", default=None, metavar="DIR/NAME",
+                   help="write DIR/NAME.json, .csv, .md and plots (default "
+                   "results/bench-<first spec>)")
+    p.add_argument("--seed", type=_seed, default=0,
+                   help="the simulation of run k uses seed SEED + k - 1 (default 0)")
+    p.add_argument("--no-simulate", dest="simulate", action="store_false",
+                   help="skip the closed-loop simulation")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress bar and no summary (errors only)")
+    p.set_defaults(func=cmd_bench)
+    return p
+
+
+def _fail(message: str) -> int:
+    print(f"mas-bdd: bench: {message}", file=sys.stderr)
+    return 2
+
+
+def _inputs(args: argparse.Namespace) -> list[Input]:
+    if args.agents is not None and args.family is None:
+        raise BenchError("--agents needs --family")
+    if args.family is not None and args.agents is None:
+        raise BenchError(f"--family {args.family} needs --agents N [N ...]")
+    inputs = [spec_input(s) for s in args.specs]
+    if args.family is not None:
+        inputs += family_inputs(args.family, args.agents)
+    return inputs
+
+
+def _command(args: argparse.Namespace) -> str:
+    """The command line that repeats this sweep."""
+    words = ["mas-bdd", "bench", *args.specs]
+    if args.family:
+        words += ["--family", args.family, "--agents", *map(str, args.agents)]
+    words += ["--methods", *args.methods]
+    if args.gammas:
+        words += ["--gammas", *(f"{g:g}" for g in args.gammas)]
+    words += ["--runs", str(args.runs), "--timeout", f"{args.timeout:g}"]
+    if args.memory:
+        words += ["--memory", f"{args.memory:g}"]
+    words += ["--executor", args.executor]
+    if args.workers:
+        words += ["--workers", str(args.workers)]
+    if args.scheduler:
+        words += ["--scheduler", args.scheduler]
+    if args.seed:
+        words += ["--seed", str(args.seed)]
+    if not args.simulate:
+        words.append("--no-simulate")
+    return shlex.join(words)
+
+
+def _config(args: argparse.Namespace, workers: int) -> dict[str, Any]:
+    from mas_bdd.bench.worker import takes_progress
+    from mas_bdd.mas import synthesize
+
+    return {"command": _command(args), "specs": args.specs, "family": args.family,
+            "agents": sorted(set(args.agents)) if args.agents else None,
+            "methods": list(dict.fromkeys(args.methods)),
+            "gammas": sorted(set(args.gammas)) if args.gammas else None, "runs": args.runs,
+            "timeout": args.timeout, "memory_gb": args.memory, "executor": args.executor,
+            "workers": None if args.executor == "sequential" or args.scheduler else workers,
+            "scheduler": args.scheduler, "simulate": args.simulate, "seed": args.seed,
+            "progress_events": takes_progress(synthesize)}
+
+
+class _Bar:
+    """A tqdm bar over the runs on standard error (none with ``quiet`` or without tqdm)."""
+
+    def __init__(self, total: int, quiet: bool) -> None:
+        self.bar = None
+        if quiet:
+            return
+        try:
+            from tqdm import tqdm
+        except ImportError:
+            return
+        self.bar = tqdm(total=total, unit="run", file=sys.stderr, desc="bench",
+                        dynamic_ncols=True)
+
+    def __call__(self, record: dict[str, Any]) -> None:
+        if self.bar is not None:
+            self.bar.set_postfix_str(f"{record['spec']} {record['method']} "
+                                     f"γ={record['gamma']:g}: {record['status']}",
+                                     refresh=False)
+            self.bar.update(1)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    if args.scheduler and args.executor != "dask":
+        return _fail("--scheduler needs --executor dask")
+    try:
+        inputs = _inputs(args)
+        tasks = build_tasks(inputs, args.methods, args.gammas, args.runs, args.simulate,
+                            args.seed)
+    except BenchError as e:
+        return _fail(str(e))
+    prefix = Path(args.out) if args.out else Path("results") / f"bench-{inputs[0].name}"
+    if prefix.is_dir():
+        return _fail(f"--out {prefix}: is a folder; give DIR/NAME (files NAME.json, ...)")
+    workers = args.workers or default_workers()
+    limits = Limits(args.timeout, args.memory)
+    try:
+        with open_executor(args.executor, workers, args.scheduler) as run:
+            bar = _Bar(len(tasks), args.quiet)
+            try:
+                records = run(tasks, limits, bar)
+            finally:
+                bar.close()
+    except ExecutorError as e:
+        return _fail(str(e))
+    except KeyboardInterrupt:
+        print("mas-bdd: bench: interrupted; no files written", file=sys.stderr)
+        return 130
+    data = {"machine": machine_info(), "config": _config(args, workers), "runs": records,
+            "medians": medians(records)}
+    try:
+        written = write_all(prefix, data)
+        written += plot_all(prefix, data)
+    except OSError as e:
+        return _fail(f"--out {prefix}: cannot write {e.filename or prefix}: {e.strerror or e}")
+    if not args.quiet:
+        print(markdown(data, f"Benchmark {prefix.name}"))
+        for path in written:
+            print(f"wrote {path}")
+    return 1 if any(r["status"] == "error" for r in records) else 0

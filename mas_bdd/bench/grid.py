@@ -1,0 +1,120 @@
+"""The sweep's tasks: every input (a spec file, or a family member generated for a number
+of agents) × parameter (γ) × method × repeated run, checked before anything runs.
+
+The tasks run round by round (every point of run 1, then of run 2, …), so drift of the
+machine hits every point alike; records are reported in :attr:`Task.order`.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+METHODS = ("proposed", "monolithic")
+
+
+class BenchError(ValueError):
+    """Bad input to a sweep; ``str()`` is the one-line message for the user."""
+
+
+@dataclass(frozen=True)
+class Input:
+    """One problem of the sweep: a spec file, or a family member (``path`` None)."""
+
+    name: str  # the spec's name
+    source: str  # the spec file as given, or the family's name
+    path: str | None  # the spec file, absolute (None: generated)
+    text: str  # the TOML text (loaded from a temporary file where ``path`` is None)
+    agents: int
+    gamma: float  # the spec's own barrier.gamma
+
+
+@dataclass(frozen=True)
+class Task:
+    """One run: a method on an input at one γ; ``run`` counts from 1."""
+
+    index: int  # position in the execution order
+    order: tuple[int, int, int, int]  # (input, γ, method, run): the order of the records
+    spec: str
+    source: str
+    path: str | None
+    text: str
+    method: str
+    gamma: float
+    agents: int
+    run: int
+    simulate: bool
+    seed: int  # the simulation's seed
+
+
+def _load(path: str | Path, source: str, text: str, generated: bool) -> Input:
+    from mas_bdd.io import SpecError, load_spec
+
+    try:
+        problem = load_spec(path)
+    except SpecError as e:
+        raise BenchError(str(e)) from None
+    return Input(problem.name, source, None if generated else str(Path(path).resolve()), text,
+                 len(problem.agents), problem.gamma)
+
+
+def spec_input(path: str) -> Input:
+    """A spec file, loaded (and so checked) here."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        text = ""  # load_spec names the problem
+    return _load(path, path, text, generated=False)
+
+
+def family_inputs(family: str, agents: Sequence[int]) -> list[Input]:
+    """The members of ``family`` for each number of agents (ascending, without repeats)."""
+    from mas_bdd.io.families import FamilyError, family_text
+
+    out = []
+    with tempfile.TemporaryDirectory(prefix="mas-bdd-bench-") as tmp:
+        for n in sorted(set(agents)):
+            try:
+                text = family_text(family, n)
+            except FamilyError as e:
+                raise BenchError(str(e)) from None
+            path = Path(tmp) / f"{family}-{n}.toml"
+            path.write_text(text, encoding="utf-8")
+            out.append(_load(path, family, text, generated=True))
+    return out
+
+
+def _gammas(gammas: Sequence[float] | None) -> list[float] | None:
+    if gammas is None:
+        return None
+    outside = [g for g in gammas if not 0 < g < 1]
+    if outside:
+        raise BenchError(f"γ must lie in the open interval (0, 1), got {outside[0]:g}")
+    return sorted(set(gammas))
+
+
+def build_tasks(inputs: Sequence[Input], methods: Sequence[str],
+                gammas: Sequence[float] | None, runs: int, simulate: bool = True,
+                seed: int = 0) -> list[Task]:
+    """Every (input, γ, method, run), run by run; ``gammas`` None: each spec's own γ.
+    Run k simulates with seed ``seed + k − 1``."""
+    if runs < 1:
+        raise BenchError(f"the number of runs must be at least 1, got {runs}")
+    unknown = [m for m in methods if m not in METHODS]
+    if unknown:
+        raise BenchError(f"unknown method {unknown[0]!r}; known methods: {', '.join(METHODS)}")
+    if not inputs:
+        raise BenchError("nothing to run: give at least one SPEC file or --family")
+    grid = _gammas(gammas)
+    methods = list(dict.fromkeys(methods))
+    tasks: list[Task] = []
+    for run in range(1, runs + 1):
+        for i, inp in enumerate(inputs):
+            for j, g in enumerate(grid if grid is not None else [inp.gamma]):
+                for k, m in enumerate(methods):
+                    tasks.append(Task(len(tasks), (i, j, k, run), inp.name, inp.source,
+                                      inp.path, inp.text, m, g, inp.agents, run, simulate,
+                                      seed + run - 1))
+    return tasks

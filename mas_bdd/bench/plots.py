@@ -1,0 +1,114 @@
+"""A sweep's plots (matplotlib, the ``plot`` extra), from the medians.
+
+When γ varies: γ against controller size and γ against synthesis time, one panel per
+problem, one line per method (the paper's Fig. 1; an unrealisable point is a cross on
+the time panel).  When the number of agents varies (a family): synthesis time against
+agents on a log scale, one line per method (and γ), runs that did not finish as crosses
+at the time cap.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+from typing import Any
+
+
+def available() -> bool:
+    return importlib.util.find_spec("matplotlib") is not None
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _by(rows: list[dict[str, Any]], *keys: str) -> dict[tuple, list[dict[str, Any]]]:
+    out: dict[tuple, list[dict[str, Any]]] = {}
+    for r in rows:
+        out.setdefault(tuple(r[k] for k in keys), []).append(r)
+    return out
+
+
+def _gamma_plots(prefix: Path, rows: list[dict[str, Any]]) -> list[Path]:
+    panels = {k: v for k, v in _by(rows, "spec", "agents").items()
+              if len({r["gamma"] for r in v}) > 1}
+    if not panels:
+        return []
+    plt = _pyplot()
+    written = []
+    for what, label in (("size", "controller size (state-input pairs)"),
+                        ("time", "synthesis time (s)")):
+        fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 4), squeeze=False)
+        for ax, ((spec, _), mine) in zip(axes[0], panels.items(), strict=True):
+            for (method,), pts in _by(mine, "method").items():
+                pts = sorted(pts, key=lambda r: r["gamma"])
+                if what == "size":
+                    xy = [(r["gamma"], r["size"]) for r in pts if r["size"] is not None]
+                else:
+                    xy = [(r["gamma"], r["time_total"]) for r in pts
+                          if r["time_total"] is not None]
+                if not xy:
+                    continue
+                (line,) = ax.plot(*zip(*xy, strict=True), "o-", label=method, markersize=4)
+                lost = [(r["gamma"], r["time_total"]) for r in pts
+                        if r["size"] is None and r["time_total"] is not None]
+                if what == "time" and lost:
+                    ax.plot(*zip(*lost, strict=True), "x", color=line.get_color(),
+                            markersize=9, label=f"{method}: unrealisable")
+            ax.set_title(spec)
+            ax.set_xlabel("γ")
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+            ax.legend()
+        path = prefix.with_name(f"{prefix.name}-gamma-{what}.png")
+        fig.savefig(path, dpi=120, bbox_inches="tight")
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+def _agents_plot(prefix: Path, rows: list[dict[str, Any]], timeout: float) -> list[Path]:
+    panels = {k: v for k, v in _by(rows, "source").items()
+              if len({r["agents"] for r in v}) > 1}
+    if not panels:
+        return []
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 4), squeeze=False)
+    for ax, ((source,), mine) in zip(axes[0], panels.items(), strict=True):
+        several = len({r["gamma"] for r in mine}) > 1
+        for (method, gamma), pts in _by(mine, "method", "gamma").items():
+            pts = sorted(pts, key=lambda r: r["agents"])
+            name = f"{method}, γ = {gamma:g}" if several else method
+            xy = [(r["agents"], r["time_total"]) for r in pts if r["time_total"] is not None]
+            lost = [(r["agents"], timeout) for r in pts if r["time_total"] is None]
+            color = None
+            if xy:
+                (line,) = ax.plot(*zip(*xy, strict=True), "o-", label=name, markersize=4)
+                color = line.get_color()
+            if lost:
+                ax.plot(*zip(*lost, strict=True), "x", color=color, markersize=9,
+                        label=f"{name}: not finished")
+        ax.set_yscale("log")
+        ax.set_title(source)
+        ax.set_xlabel("agents")
+        ax.set_ylabel("synthesis time (s)")
+        ax.xaxis.get_major_locator().set_params(integer=True)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend()
+    path = prefix.with_name(f"{prefix.name}-agents-time.png")
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    return [path]
+
+
+def plot_all(prefix: Path, data: dict[str, Any]) -> list[Path]:
+    """The plots the sweep's medians call for; none without matplotlib."""
+    if not available():
+        return []
+    rows = data["medians"]
+    return _gamma_plots(prefix, rows) + _agents_plot(prefix, rows, data["config"]["timeout"])

@@ -1,0 +1,81 @@
+"""The fields of a run's record, and medians over the runs of each point.
+
+A record is flat (one CSV row): the point (spec, source, method, gamma, agents, run),
+how the run ended (status: ok, unrealisable, timeout, out-of-memory, error; the step it
+ended in and a message), the seconds of every step and in total, the controller's size
+(allowed state-input pairs), domain (states) and BDD nodes, peak resident memory, the
+child's wall time, and with simulation the closest pairwise distance and whether every
+agent reached its target.
+"""
+
+from __future__ import annotations
+
+import statistics
+from collections.abc import Iterable
+from typing import Any
+
+from mas_bdd.mas import STEPS
+
+STATUSES = ("ok", "unrealisable", "timeout", "out-of-memory", "error")
+POINT = ("spec", "source", "method", "gamma", "agents")
+TIME_FIELDS = tuple(f"time_{s}" for s in (*STEPS, "total"))
+FIELDS = (*POINT, "run", "status", "step", "message", *TIME_FIELDS, "time_simulate", "size",
+          "domain", "bdd_nodes", "min_distance", "all_reached", "peak_rss_mb", "elapsed")
+MEASURED = frozenset({*TIME_FIELDS, "time_simulate", "peak_rss_mb", "elapsed"})
+"""Fields that vary from one run of a point to the next (and between executors)."""
+COUNTS = ("size", "domain", "bdd_nodes")
+FINISHED = ("ok", "unrealisable")  # runs whose times are the whole synthesis
+
+
+def complete(record: dict[str, Any]) -> dict[str, Any]:
+    """``record`` with every field of :data:`FIELDS` (None where absent), in that order."""
+    extra = set(record) - set(FIELDS)
+    if extra:
+        raise ValueError(f"unknown record fields: {sorted(extra)}")
+    return {k: record.get(k, "" if k == "message" else None) for k in FIELDS}
+
+
+def comparable(record: dict[str, Any]) -> dict[str, Any]:
+    """``record`` without the measured fields: what every executor must agree on."""
+    return {k: v for k, v in record.items() if k not in MEASURED}
+
+
+def _median(values: list[Any], low: bool = False) -> Any:
+    values = [v for v in values if v is not None]
+    if not values:
+        return None
+    return statistics.median_low(values) if low else statistics.median(values)
+
+
+def _status(records: list[dict[str, Any]]) -> str:
+    seen = [r["status"] for r in records]
+    if len(set(seen)) == 1:
+        return seen[0]
+    return ", ".join(f"{seen.count(s)} {s}" for s in STATUSES if s in seen)
+
+
+def medians(records: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per point (in the order the points first occur): the number of runs, the status
+    (shared by all runs, else counts such as "2 ok, 1 timeout"), and medians of the
+    times over the finished runs and of the counts and simulation over the ok runs."""
+    groups: dict[tuple, list[dict[str, Any]]] = {}
+    for r in records:
+        groups.setdefault(tuple(r[k] for k in POINT), []).append(r)
+    out = []
+    for key, runs in groups.items():
+        done = [r for r in runs if r["status"] in FINISHED]
+        ok = [r for r in runs if r["status"] == "ok"]
+        steps = {r["step"] for r in runs}
+        row: dict[str, Any] = {**dict(zip(POINT, key, strict=True)), "runs": len(runs),
+                               "status": _status(runs),
+                               "step": steps.pop() if len(steps) == 1 else None}
+        for k in (*TIME_FIELDS, "time_simulate", "peak_rss_mb"):
+            row[k] = _median([r[k] for r in done])
+        for k in COUNTS:
+            row[k] = _median([r[k] for r in ok], low=True)
+        row["counts_vary"] = any(len({r[k] for r in ok}) > 1 for k in COUNTS)
+        row["min_distance"] = _median([r["min_distance"] for r in ok])
+        reached = [r["all_reached"] for r in ok if r["all_reached"] is not None]
+        row["all_reached"] = all(reached) if reached else None
+        out.append(row)
+    return out

@@ -1,0 +1,100 @@
+"""A sweep's files: ``NAME.json`` (machine, configuration, every run, medians),
+``NAME.csv`` (one row per run, the fields of :data:`~mas_bdd.bench.records.FIELDS`) and
+``NAME.md`` (the table of medians); plots are :mod:`mas_bdd.bench.plots`.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+from typing import Any
+
+from mas_bdd.bench.records import FIELDS
+from mas_bdd.mas import STEPS
+
+
+def paths(prefix: Path) -> dict[str, Path]:
+    """``--out DIR/NAME``: DIR/NAME.json, .csv and .md."""
+    return {ext: prefix.with_name(f"{prefix.name}.{ext}") for ext in ("json", "csv", "md")}
+
+
+def csv_cell(value: Any) -> str:
+    """A value as the CSV holds it: empty for None, true/false, floats in full."""
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def write_csv(path: Path, records: list[dict[str, Any]]) -> None:
+    with path.open("w", newline="", encoding="utf-8") as f:
+        rows = csv.writer(f, lineterminator="\n")
+        rows.writerow(FIELDS)
+        for r in records:
+            rows.writerow([csv_cell(r[k]) for k in FIELDS])
+
+
+def _num(value: Any, fmt: str) -> str:
+    return "–" if value is None else format(value, fmt)
+
+
+def _status(row: dict[str, Any]) -> str:
+    if row["status"] == "unrealisable" and row["step"]:
+        return f"unrealisable ({row['step']})"
+    if row["status"] in ("timeout", "out-of-memory") and row["step"]:
+        return f"{row['status']} (in {row['step']})"
+    return row["status"]
+
+
+HEAD = ("spec", "agents", "method", "γ", "runs", "status", "total (s)", *STEPS, "size",
+        "domain", "BDD nodes", "peak RSS (MiB)", "min dist", "all reached")
+
+
+def _cells(row: dict[str, Any]) -> list[str]:
+    reached = {None: "–", True: "yes", False: "no"}[row["all_reached"]]
+    counts = [_num(row[k], ",") for k in ("size", "domain", "bdd_nodes")]
+    if row["counts_vary"]:
+        counts[0] += " (varies)"
+    return [row["spec"], str(row["agents"]), row["method"], f"{row['gamma']:g}",
+            str(row["runs"]), _status(row), _num(row["time_total"], ".3f"),
+            *(_num(row[f"time_{s}"], ".3f") for s in STEPS), *counts,
+            _num(row["peak_rss_mb"], ".0f"), _num(row["min_distance"], "g"), reached]
+
+
+def markdown(data: dict[str, Any], title: str) -> str:
+    cfg, mach = data["config"], data["machine"]
+    memory = f", memory cap {cfg['memory_gb']:g} GiB" if cfg["memory_gb"] else ""
+    where = (f"Dask scheduler {cfg['scheduler']}" if cfg["scheduler"] else
+             f"{cfg['executor']} executor, {cfg['workers']} worker(s)")
+    sim = (f"min dist and all reached: closed-loop simulation (seed {cfg['seed']} + run − 1)"
+           if cfg["simulate"] else "no simulation")
+    lines = [
+        f"# {title}", "",
+        f"`{cfg['command']}`", "",
+        f"{cfg['runs']} run(s) per point, each in a fresh process; {where}; time cap "
+        f"{cfg['timeout']:g} s per run{memory}.  Medians over the runs: times in seconds "
+        "(`result.times`) over the runs that finished (ok or unrealisable), counts and "
+        "simulation over the ok runs.  Size: allowed (state, input) pairs of the "
+        f"controller; domain: its states; {sim}.", "",
+        "| " + " | ".join(HEAD) + " |", "|" + "---|" * len(HEAD),
+    ]
+    lines += ["| " + " | ".join(_cells(row)) + " |" for row in data["medians"]]
+    lines += ["", "Machine: " + ", ".join([
+        f"nproc {mach['nproc']}", f"CPU {mach['cpu'] or 'unknown'}", f"Python {mach['python']}",
+        f"BDD backend {mach['dd_backend']} (dd {mach['dd']})",
+        f"commit {mach['commit'] or 'unknown'}", mach["date"]]) + ".", ""]
+    return "\n".join(lines)
+
+
+def write_all(prefix: Path, data: dict[str, Any]) -> list[Path]:
+    """Write NAME.json, NAME.csv and NAME.md next to ``prefix``; their paths."""
+    out = paths(prefix)
+    prefix.parent.mkdir(parents=True, exist_ok=True)
+    out["json"].write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+    write_csv(out["csv"], data["runs"])
+    out["md"].write_text(markdown(data, f"Benchmark {prefix.name}"), encoding="utf-8")
+    return list(out.values())
