@@ -68,8 +68,12 @@ def _cells(row: dict[str, Any]) -> list[str]:
 def markdown(data: dict[str, Any], title: str) -> str:
     cfg, mach = data["config"], data["machine"]
     memory = f", memory cap {cfg['memory_gb']:g} GiB" if cfg["memory_gb"] else ""
-    where = (f"Dask scheduler {cfg['scheduler']}" if cfg["scheduler"] else
-             f"{cfg['executor']} executor, {cfg['workers']} worker(s)")
+    if cfg["scheduler"]:
+        where = f"the workers of the Dask scheduler {cfg['scheduler']}"
+    elif cfg["workers"] is None:
+        where = f"{cfg['executor']} executor"
+    else:
+        where = f"{cfg['executor']} executor, {cfg['workers']} worker(s)"
     sim = (f"min dist and all reached: closed-loop simulation (seed {cfg['seed']} + run − 1)"
            if cfg["simulate"] else "no simulation")
     lines = [
