@@ -43,6 +43,7 @@ from mas_bdd.io import (
 from mas_bdd.io.families import add_gen_parser
 from mas_bdd.ltl import Formula, LTLSyntaxError, Polarity, ap_polarities, parse
 from mas_bdd.mas import STEPS, BarrierError, Method, Problem, ProblemError, synthesize
+from mas_bdd.progress import ProgressBar
 from mas_bdd.sim import SimulationError, plots, simulate
 from mas_bdd.sim.closed_loop import simulate_refined
 from mas_bdd.synthesis import ControllerKind
@@ -108,7 +109,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     try:
         for method in methods:
             try:
-                result = synthesize(problem, method, ControllerKind(args.local))
+                with ProgressBar(f"{problem.name} {method.value}", args.quiet) as bar:
+                    result = synthesize(problem, method, ControllerKind(args.local),
+                                        progress=bar)
             except ProblemError as e:
                 return _fail(str(spec_error(args.spec, problem, e)), 2)
             if args.save_controller and result.realizable:
@@ -326,6 +329,8 @@ def build_parser() -> argparse.ArgumentParser:
     _simulation_options(run)
     run.add_argument("--save-controller", metavar="FILE", default=None,
                      help="save the synthesised controller to FILE (for `simulate`)")
+    run.add_argument("--quiet", action="store_true",
+                     help="no progress display on standard error")
     run.set_defaults(func=cmd_run)
     si = sub.add_parser("simulate", help="simulate a saved controller on its spec file, "
                         "without synthesis")

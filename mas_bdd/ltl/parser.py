@@ -96,14 +96,18 @@ def _parser() -> Lark:
 
 
 def parse(text: str) -> Formula:
-    """Parse `text` (Spot's LTL syntax); raise `LTLSyntaxError` with the position if invalid."""
+    """Parse `text` (Spot's LTL syntax); raise `LTLSyntaxError` with the position if invalid.
+
+    The error is raised outside the handler, so it holds no lark exception as context
+    (which would drag the parser into pickles of it, e.g. when tblib is installed).
+    """
     try:
         return _parser().parse(text)
     except _Spot as e:
-        raise LTLSyntaxError(text, e.token.line, e.token.column, e.message) from None
+        found = (e.token.line, e.token.column, e.message)
     except UnexpectedInput as e:
-        line, column, message = _describe(text, e)
-        raise LTLSyntaxError(text, line, column, message) from None
+        found = _describe(text, e)
+    raise LTLSyntaxError(text, *found)
 
 
 def _describe(text: str, e: UnexpectedInput) -> tuple[int, int, str]:

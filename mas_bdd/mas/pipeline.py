@@ -23,6 +23,7 @@ from mas_bdd.automata import Automaton, AutomatonError, for_games
 from mas_bdd.ltl import Formula, LTLSyntaxError, ap_polarities, parse
 from mas_bdd.mas.barrier import BarrierError, PairTerms, pair_terms
 from mas_bdd.mas.problem import Agent, Problem
+from mas_bdd.progress import Report, Reporter
 from mas_bdd.symbolic import BDDNode, Context, IntVar
 from mas_bdd.synthesis import (
     Controller,
@@ -95,10 +96,16 @@ class Result:
 
 
 class _Clock:
-    def __init__(self) -> None:
+    """Time per step, and progress events as steps start (``agent``: the agent worked on)."""
+
+    def __init__(self, reporter: Reporter) -> None:
         self.times = dict.fromkeys(STEPS, 0.0)
+        self.reporter = reporter
+        self.agent: str | None = None
 
     def run(self, step: str, fn: Callable, *args, **kwargs):
+        if (step, self.agent) != (self.reporter.step, self.reporter.agent):
+            self.reporter.enter(step, self.agent)
         t = time.perf_counter()
         try:
             return fn(*args, **kwargs)
@@ -207,13 +214,18 @@ def _task(agent: Agent, clock: _Clock) -> tuple[Formula | None, Automaton]:
 
 
 def _setup(problem: Problem, clock: _Clock, ctx: Context, layout: Layout):
-    formulas, automata = zip(*(_task(a, clock) for a in problem.agents), strict=True)
+    automata = []
+    for a in problem.agents:
+        clock.agent = a.name
+        automata.append(_task(a, clock))
+    formulas, automata = zip(*automata, strict=True)
     variables = _declare(ctx, problem, automata, layout)
     products: list[ProductAgent] = []
     initial: dict[IntVar, int] = {}
     avoided_by: dict[str, set[str]] = {}
     for a, f, aut, (x, u, q) in zip(problem.agents, formulas, automata, variables,
                                     strict=True):
+        clock.agent = a.name
         try:
             model = clock.run("abstraction", SymbolicModel.build, ctx, a.grid, a.inputs,
                               a.dynamics, x, u)
@@ -260,18 +272,30 @@ def _solve(game: Game, products: list[ProductAgent], names: list[str],
 
 def synthesize(problem: Problem, method: Method | str = Method.PROPOSED,
                local: ControllerKind | str = ControllerKind.PERMISSIVE,
-               ctx: Context | None = None, layout: Layout | str = Layout.AGENTS) -> Result:
-    """Run one method on ``problem``; an unrealisable task is a result, not an error."""
+               ctx: Context | None = None, layout: Layout | str = Layout.AGENTS,
+               progress: Report | None = None) -> Result:
+    """Run one method on ``problem``; an unrealisable task is a result, not an error.
+
+    ``progress`` receives a :class:`~mas_bdd.progress.ProgressEvent` as each step starts
+    and at every fixpoint iteration (with the iterate's BDD size).
+    """
     method = Method(method)
     local = ControllerKind(local)
     layout = Layout(layout)
     ctx = ctx or Context()
-    clock = _Clock()
+    reporter = Reporter(progress)
+    clock = _Clock(reporter)
     start = time.perf_counter()
     products, initial, avoided = _setup(problem, clock, ctx, layout)
+    clock.agent = None
+    hook = None
+    if progress is not None:
+        def hook(phase: str, k: int, bdd: BDDNode) -> None:
+            reporter.iteration(phase, k, len(bdd))
 
     def finish(controller: Controller | None, failed: str | None, message: str,
                game: Game | None = None, memory: Memory | None = None) -> Result:
+        reporter.enter("done")
         times = dict(clock.times)
         times["total"] = time.perf_counter() - start
         return Result(problem, method, controller is not None, controller, products, initial,
@@ -281,7 +305,8 @@ def synthesize(problem: Problem, method: Method | str = Method.PROPOSED,
     if method is Method.PROPOSED:
         alone = len(products) == 1 and not problem.barriers
         for k, p in enumerate(products):
-            game = Game(ctx, [p.player()], [p.model.admissible])
+            clock.agent = problem.agents[k].name
+            game = Game(ctx, [p.player()], [p.model.admissible], hook)
             sol = clock.run("local", _solve, game, [p], [problem.agents[k].name])
             here = {v: initial[v] for v in p.state}
             if sol.memory is not None:
@@ -303,6 +328,7 @@ def synthesize(problem: Problem, method: Method | str = Method.PROPOSED,
             if sol.memory is not None:
                 relation = ctx.exist(relation, [sol.memory.var])
             constraints[k] = relation
+    clock.agent = None
     try:
         terms = clock.run("compose", _pairs, problem, products)
     except BarrierError as e:
@@ -319,7 +345,7 @@ def synthesize(problem: Problem, method: Method | str = Method.PROPOSED,
         safe &= t.safe
     if method is Method.PROPOSED:
         constraints = constraints + [t.keep for t in terms]
-    game = Game(ctx, [p.player() for p in products], constraints)
+    game = Game(ctx, [p.player() for p in products], constraints, hook)
     names = [a.name for a in problem.agents]
     sol = clock.run("global", _solve, game, products, names, safe)
     if sol.memory is not None:

@@ -183,7 +183,7 @@ def solve_conjunction(game: Game, conjuncts: Sequence[Conjunct],
     recurring = [c.good for c in by[TaskClass.BUCHI]]
     if len(recurring) >= 2:
         memory, wrap = round_robin(ctx, recurring)
-        game = Game(ctx, [*game.players, memory.player()], game.constraints)
+        game = game.with_player(memory.player())
         target &= wrap
     elif recurring:
         target &= recurring[0]
@@ -223,7 +223,7 @@ def _streett(game: Game, conjuncts: Sequence[Conjunct], safe: BDDNode | None) ->
         colours = [good, request & ~good, ~(good | request)]
     else:
         memory, colours = appearance_record(ctx, pairs)
-        game = Game(ctx, [*game.players, memory.player()], game.constraints)
+        game = game.with_player(memory.player())
     return _parity(game, memory, [ctx.false, bad, *(p & ~bad for p in colours)], safe)
 
 

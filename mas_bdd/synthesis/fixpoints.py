@@ -33,6 +33,7 @@ class Attractor:
 
 def safety(game: Game, safe: BDDNode, progress: Progress | None = None) -> BDDNode:
     """Greatest fixpoint ``νZ. safe ∧ CPre(Z)``: states that can stay in ``safe`` forever."""
+    progress = progress or game.on_iteration
     z = safe & game.states()
     k = 0
     while True:
@@ -59,6 +60,7 @@ def reach_avoid(
     are kept (building them costs little more than the fixpoint itself).
     """
     ctx = game.ctx
+    progress = progress or game.on_iteration
     states = game.states()
     target = target & states
     safe = states if safe is None else safe & states

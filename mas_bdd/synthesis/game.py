@@ -10,7 +10,7 @@ only has to look at the inputs that lead into its newest layer.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 from mas_bdd.symbolic import BDDNode, Context, IntVar
@@ -56,8 +56,13 @@ class Game:
     ctx: Context
     players: Sequence[Player]
     constraints: list[BDDNode] = field(default_factory=list)
+    on_iteration: Callable[[str, int, BDDNode], None] | None = None  # fixpoint progress
     _allowed: BDDNode | None = field(default=None, init=False, repr=False)
     _deterministic: bool | None = field(default=None, init=False, repr=False)
+
+    def with_player(self, player: Player) -> Game:
+        """This game with one more player (a memory), same constraints and progress."""
+        return Game(self.ctx, [*self.players, player], self.constraints, self.on_iteration)
 
     @property
     def state_vars(self) -> list[IntVar]:

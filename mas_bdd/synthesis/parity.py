@@ -90,6 +90,8 @@ def _controller_attractor(
     while True:
         step = arena & ~y & moves & game.pre_forall(y | outside)
         new = ctx.exist(step, game.input_vars)
+        if game.on_iteration:
+            game.on_iteration("attractor", len(layers) + 1, new)
         if new == ctx.false:
             return y, layers
         layers.append(step)
@@ -99,8 +101,12 @@ def _controller_attractor(
 def _adversary_attractor(game: Game, arena: BDDNode, moves: BDDNode, target: BDDNode) -> BDDNode:
     """``Attr_a(target)`` in ``(arena, moves)``."""
     y = target & arena
+    k = 0
     while True:
         nxt = y | upre(game, y, arena, moves)
+        k += 1
+        if game.on_iteration:
+            game.on_iteration("adversary attractor", k, nxt)
         if nxt == y:
             return y
         y = nxt
