@@ -1,8 +1,8 @@
 """The ``mas-bdd`` command line: ``run`` a spec file, ``simulate`` a saved controller,
 ``translate`` formulas, convert an ``automaton``.
 
-Exit status: 0 success, 1 unrealisable task, 2 bad input.  Errors are one paragraph,
-never a traceback.
+Exit status: 0 success, 1 unrealisable task, 2 bad input, 3 out of memory (``run
+--memory``).  Errors are one paragraph, never a traceback.
 """
 
 from __future__ import annotations
@@ -111,7 +111,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             try:
                 with ProgressBar(f"{problem.name} {method.value}", args.quiet) as bar:
                     result = synthesize(problem, method, ControllerKind(args.local),
-                                        progress=bar)
+                                        progress=bar, max_memory=args.memory)
             except ProblemError as e:
                 return _fail(str(spec_error(args.spec, problem, e)), 2)
             if args.save_controller and result.realizable:
@@ -122,7 +122,11 @@ def cmd_run(args: argparse.Namespace) -> int:
             sim = (simulate(result, seed=args.seed, horizon=args.horizon)
                    if result.realizable else None)
             rows.append(summary(result, sim, args.spec))
-            if not result.realizable:
+            if result.out_of_memory:
+                status = 3
+                _fail(f"{args.spec}: {method.value} method: {result.message} (--memory "
+                      f"{args.memory / 2**30:g} GiB)", 3)
+            elif not result.realizable:
                 status = 1
                 _fail(f"{args.spec}: {method.value} method: unrealisable — the domain became "
                       f"empty at step '{result.failed_step}': {result.message}{_hint(problem)}", 1)
@@ -296,6 +300,17 @@ def _gamma(text: str) -> float:
     return g
 
 
+def _gib(text: str) -> int:
+    """A memory cap in GiB (positive, finite), as bytes."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of GiB, got {text!r}") from None
+    if not 0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"the memory cap must be positive, got {text}")
+    return int(value * 2**30)
+
+
 def _count(text: str) -> int:
     try:
         s = int(text)
@@ -331,6 +346,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="save the synthesised controller to FILE (for `simulate`)")
     run.add_argument("--quiet", action="store_true",
                      help="no progress display on standard error")
+    run.add_argument("--memory", type=_gib, default=None, metavar="GB",
+                     help="cap the BDD manager at GB GiB: a run that reaches it stops with "
+                     "'out of memory at step ...' and exit status 3")
     run.set_defaults(func=cmd_run)
     si = sub.add_parser("simulate", help="simulate a saved controller on its spec file, "
                         "without synthesis")

@@ -126,17 +126,13 @@ def _command(args: argparse.Namespace) -> str:
 
 
 def _config(args: argparse.Namespace, workers: int) -> dict[str, Any]:
-    from mas_bdd.bench.worker import takes_progress
-    from mas_bdd.mas import synthesize
-
     return {"command": _command(args), "specs": args.specs, "family": args.family,
             "agents": sorted(set(args.agents)) if args.agents else None,
             "methods": list(dict.fromkeys(args.methods)),
             "gammas": sorted(set(args.gammas)) if args.gammas else None, "runs": args.runs,
             "timeout": args.timeout, "memory_gb": args.memory, "executor": args.executor,
             "workers": None if args.executor == "sequential" or args.scheduler else workers,
-            "scheduler": args.scheduler, "simulate": args.simulate, "seed": args.seed,
-            "progress_events": takes_progress(synthesize)}
+            "scheduler": args.scheduler, "simulate": args.simulate, "seed": args.seed}
 
 
 class _Bar:

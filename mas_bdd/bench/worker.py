@@ -2,26 +2,28 @@
 
 The parent (:mod:`mas_bdd.bench.isolate`) writes ``{"task": …, "memory_bytes": …}`` as
 JSON to standard input.  This process caps its address space (``RLIMIT_AS``) when asked,
-loads the spec, synthesises (with a progress callback when :func:`mas_bdd.mas.synthesize`
-takes one), measures the controller, simulates, and writes lines ``MARK + json`` to
-standard output: ``{"event": …}`` as the run moves through its steps (so a parent that
-kills it knows where it was), then ``{"result": …}`` with the run's fields.
+loads the spec, synthesises (with a progress callback, and the BDD manager capped below
+the process's cap so that the library names the step it ran out of memory in), measures
+the controller, simulates, and writes lines ``MARK + json`` to standard output:
+``{"event": …}`` as the run moves through its steps (so a parent that kills it knows
+where it was), then ``{"result": …}`` with the run's fields.
 """
 
 from __future__ import annotations
 
-import inspect
 import json
 import os
 import sys
 import tempfile
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from mas_bdd.progress import ProgressEvent
+
 MARK = "MAS-BDD-BENCH "
 EVENT_INTERVAL = 0.2  # seconds between fixpoint-iteration events sent to the parent
+BDD_SHARE = 0.7  # of a run's memory cap for the BDD manager; Python and numpy need the rest
 
 
 def emit(message: dict[str, Any]) -> None:
@@ -41,29 +43,16 @@ class Tracker:
         self.step, self.agent = step, agent
         emit({"event": {"step": step, "agent": agent}})
 
-    def __call__(self, event: Any) -> None:  # a mas_bdd.progress.ProgressEvent
-        step, agent = getattr(event, "step", None), getattr(event, "agent", None)
-        if step is None:
-            return
+    def __call__(self, event: ProgressEvent) -> None:
+        step, agent = event.step, event.agent
         if (step, agent) != (self.step, self.agent):
             self.enter(step, agent)
             return
         now = time.monotonic()
         if now - self.sent >= EVENT_INTERVAL:
             self.sent = now
-            emit({"event": {"step": step, "agent": agent,
-                            "phase": getattr(event, "phase", None),
-                            "iteration": getattr(event, "iteration", None),
-                            "nodes": getattr(event, "nodes", None)}})
-
-
-def takes_progress(synthesize: Callable[..., Any]) -> bool:
-    """Whether ``synthesize`` takes a ``progress`` callback (newer versions of the
-    library do; without it a run's step is known only as "synthesis")."""
-    try:
-        return "progress" in inspect.signature(synthesize).parameters
-    except (TypeError, ValueError):
-        return False
+            emit({"event": {"step": step, "agent": agent, "phase": event.phase,
+                            "iteration": event.iteration, "nodes": event.nodes}})
 
 
 def peak_rss_mb() -> float:
@@ -92,8 +81,11 @@ def _spec_path(task: dict[str, Any], tmp: Path) -> Path:
     return path
 
 
-def execute(task: dict[str, Any], tracker: Tracker) -> dict[str, Any]:
-    """The measured fields of one run (see :data:`mas_bdd.bench.records.FIELDS`)."""
+def execute(task: dict[str, Any], tracker: Tracker, memory: int | None = None
+            ) -> dict[str, Any]:
+    """The measured fields of one run (see :data:`mas_bdd.bench.records.FIELDS`); with
+    ``memory`` (bytes, the process's cap) the BDD manager is capped below it, so the
+    library reports the step it ran out of memory in."""
     from mas_bdd.io import load_spec, spec_error
     from mas_bdd.mas import STEPS, ProblemError, synthesize
     from mas_bdd.sim import simulate
@@ -104,14 +96,17 @@ def execute(task: dict[str, Any], tracker: Tracker) -> dict[str, Any]:
         path = _spec_path(task, Path(tmp))
         problem = load_spec(path, gamma=task["gamma"])
         tracker.enter("synthesis")
-        kw = {"progress": tracker} if takes_progress(synthesize) else {}
+        cap = None if memory is None else int(memory * BDD_SHARE)
         try:
-            result = synthesize(problem, task["method"], **kw)
+            result = synthesize(problem, task["method"], progress=tracker, max_memory=cap)
         except ProblemError as e:
             shown = task["path"] or f"{task['source']} --agents {task['agents']}"
             return {**out, "status": "error", "step": tracker.step,
                     "message": str(spec_error(shown, problem, e))}
     out.update({f"time_{k}": result.times[k] for k in (*STEPS, "total")})
+    if result.out_of_memory:
+        return {**out, "status": "out-of-memory", "step": result.failed_step,
+                "message": result.message}
     if not result.realizable:
         return {**out, "status": "unrealisable", "step": result.failed_step,
                 "message": result.message}
@@ -140,7 +135,7 @@ def main() -> None:
     tracker = Tracker()
     try:
         _limit_memory(payload.get("memory_bytes"))
-        out = execute(payload["task"], tracker)
+        out = execute(payload["task"], tracker, payload.get("memory_bytes"))
     except BaseException as e:  # every failure is a record; the parent sees the exit
         if isinstance(e, KeyboardInterrupt | SystemExit):
             raise

@@ -80,10 +80,12 @@ class Result:
     avoided: dict[str, set[str]] = field(default_factory=dict)  # atoms a task avoids
     game: Game | None = None  # the composed (and, for the proposed method, pruned) system
     memory: Memory | None = None  # the controller's memory besides the automata states
+    out_of_memory: bool = False  # the run stopped at ``failed_step`` at the memory cap
+    context: Context | None = None
 
     @property
     def ctx(self) -> Context:
-        return self.agents[0].ctx
+        return self.context or self.agents[0].ctx
 
     def safety_controller(self) -> Controller:
         """The allowed inputs of the composed system as one BDD over the joint state and
@@ -273,19 +275,46 @@ def _solve(game: Game, products: list[ProductAgent], names: list[str],
 def synthesize(problem: Problem, method: Method | str = Method.PROPOSED,
                local: ControllerKind | str = ControllerKind.PERMISSIVE,
                ctx: Context | None = None, layout: Layout | str = Layout.AGENTS,
-               progress: Report | None = None) -> Result:
+               progress: Report | None = None, max_memory: int | None = None) -> Result:
     """Run one method on ``problem``; an unrealisable task is a result, not an error.
 
     ``progress`` receives a :class:`~mas_bdd.progress.ProgressEvent` as each step starts
-    and at every fixpoint iteration (with the iterate's BDD size).
+    and at every fixpoint iteration (with the iterate's BDD size).  ``max_memory``
+    (bytes; for a new context) caps the BDD manager: a run that reaches it is a result
+    with ``out_of_memory`` set and the step it was in, not a crash of the machine.
     """
     method = Method(method)
     local = ControllerKind(local)
     layout = Layout(layout)
-    ctx = ctx or Context()
+    if ctx is not None and max_memory is not None:
+        raise ValueError("max_memory caps a new context; give it to Context() instead")
+    ctx = ctx or Context(max_memory=max_memory)
     reporter = Reporter(progress)
     clock = _Clock(reporter)
     start = time.perf_counter()
+    try:
+        return _synthesize(problem, method, local, ctx, layout, progress, reporter, clock,
+                           start)
+    except ProblemError:
+        raise
+    except (RuntimeError, ValueError, MemoryError) as e:
+        if not (isinstance(e, MemoryError) or ctx.out_of_memory()):
+            raise
+        step = reporter.step
+    # outside the handler, so the traceback's frames (and their BDDs) are gone
+    used = ctx.memory_in_use()
+    held = "" if used is None else f"; the BDD manager holds {used / 2**20:.0f} MiB"
+    cap = "" if ctx.max_memory is None else f" of its {ctx.max_memory / 2**20:.0f} MiB cap"
+    times = dict(clock.times)
+    times["total"] = time.perf_counter() - start
+    return Result(problem, method, False, None, [], {}, times, step,
+                  f"out of memory at step '{step}'{held}{cap}", out_of_memory=True,
+                  context=ctx)
+
+
+def _synthesize(problem: Problem, method: Method, local: ControllerKind, ctx: Context,
+                layout: Layout, progress: Report | None, reporter: Reporter, clock: _Clock,
+                start: float) -> Result:
     products, initial, avoided = _setup(problem, clock, ctx, layout)
     clock.agent = None
     hook = None

@@ -31,6 +31,8 @@ except ImportError:  # pragma: no cover - depends on the platform
 import dd.autoref as _autoref
 
 BDDNode = Any  # a node (``Function``) of the context's manager
+MEMORY_MARGIN = 0.85  # share of max_memory handed to CUDD as its hard cap
+FULL = 0.9  # a failed operation with this share of CUDD's cap in use ran out of memory
 
 
 @dataclass(frozen=True)
@@ -64,10 +66,13 @@ class Context:
 
     ``backend`` is ``"auto"`` (CUDD when it loads, else the pure-Python ``dd.autoref``),
     ``"cudd"`` or ``"autoref"``.  ``reordering`` switches CUDD's dynamic reordering.
+    ``max_memory`` (bytes, CUDD only) caps the manager: an operation that would grow it
+    past the cap fails (:meth:`out_of_memory` then says so) and the manager stays usable.
     """
 
     backend: str = "auto"
     reordering: bool = False
+    max_memory: int | None = None
     bdd: Any = field(init=False)
     backend_name: str = field(init=False)
     _vars: dict[str, IntVar] = field(init=False, default_factory=dict)
@@ -80,6 +85,12 @@ class Context:
         if choice in ("auto", "cudd") and _HAVE_CUDD:
             self.bdd = _cudd.BDD()
             self.bdd.configure(reordering=self.reordering)
+            if self.max_memory is not None:
+                if self.max_memory <= 0:
+                    raise ValueError(f"max_memory must be positive, got {self.max_memory}")
+                # CUDD checks its cap only when it takes a new block of nodes, and its
+                # tables grow past it: keep a margin below what was asked for
+                self.bdd.configure(max_memory=int(self.max_memory * MEMORY_MARGIN))
             self.backend_name = "dd.cudd"
         elif choice == "cudd":
             raise RuntimeError("dd.cudd cannot be loaded on this machine")
@@ -92,6 +103,21 @@ class Context:
                 )
             self.bdd = _autoref.BDD()
             self.backend_name = "dd.autoref"
+
+    def memory_in_use(self) -> int | None:
+        """Bytes the CUDD manager holds (None for dd.autoref)."""
+        if self.backend_name != "dd.cudd":
+            return None
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return int(self.bdd.statistics()["mem"])
+
+    def out_of_memory(self) -> bool:
+        """Whether the manager has reached its ``max_memory`` cap (after a failed
+        operation: CUDD reports the failure as a NULL result)."""
+        used = self.memory_in_use()
+        return (self.max_memory is not None and used is not None
+                and used >= FULL * self.max_memory * MEMORY_MARGIN)
 
     # ------------------------------------------------------------------ declaring
     def declare_block(
