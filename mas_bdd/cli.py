@@ -111,7 +111,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             try:
                 with ProgressBar(f"{problem.name} {method.value}", args.quiet) as bar:
                     result = synthesize(problem, method, ControllerKind(args.local),
-                                        progress=bar, max_memory=args.memory)
+                                        progress=bar, max_memory=args.memory,
+                                        workers=args.workers)
             except ProblemError as e:
                 return _fail(str(spec_error(args.spec, problem, e)), 2)
             if args.save_controller and result.realizable:
@@ -321,6 +322,16 @@ def _count(text: str) -> int:
     return s
 
 
+def _positive(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return n
+
+
 def _simulation_options(p: argparse.ArgumentParser) -> None:
     """--seed and --horizon, which ``run`` and ``simulate`` share."""
     p.add_argument("--seed", type=_count, default=0,
@@ -349,6 +360,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--memory", type=_gib, default=None, metavar="GB",
                      help="cap the BDD manager at GB GiB: a run that reaches it stops with "
                      "'out of memory at step ...' and exit status 3")
+    run.add_argument("--workers", type=_positive, default=1, metavar="K",
+                     help="solve the proposed method's local games (step 1) in up to K "
+                     "processes (default 1: in this process)")
     run.set_defaults(func=cmd_run)
     si = sub.add_parser("simulate", help="simulate a saved controller on its spec file, "
                         "without synthesis")

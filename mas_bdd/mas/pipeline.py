@@ -34,7 +34,6 @@ from mas_bdd.synthesis import (
     Solved,
     UnsupportedConjunction,
     conjuncts_of,
-    permissive,
     solve_conjunction,
 )
 from mas_bdd.synthesis.product import Atom
@@ -215,12 +214,20 @@ def _task(agent: Agent, clock: _Clock) -> tuple[Formula | None, Automaton]:
         raise ProblemError(f"agent {agent.name!r}: {e}", agent.name, "automaton") from e
 
 
-def _setup(problem: Problem, clock: _Clock, ctx: Context, layout: Layout):
-    automata = []
+def _tasks(problem: Problem, clock: _Clock) -> list[tuple[Formula | None, Automaton]]:
+    """Every agent's (formula, game-ready automaton), see :func:`_task`."""
+    tasks = []
     for a in problem.agents:
         clock.agent = a.name
-        automata.append(_task(a, clock))
-    formulas, automata = zip(*automata, strict=True)
+        tasks.append(_task(a, clock))
+    return tasks
+
+
+def _setup(problem: Problem, tasks: list[tuple[Formula | None, Automaton]], clock: _Clock,
+           ctx: Context, layout: Layout):
+    """Variables, abstractions and products of the agents with their translated
+    ``tasks`` (a worker of :mod:`mas_bdd.mas.local` builds one agent's part with it)."""
+    formulas, automata = zip(*tasks, strict=True)
     variables = _declare(ctx, problem, automata, layout)
     products: list[ProductAgent] = []
     initial: dict[IntVar, int] = {}
@@ -258,6 +265,11 @@ def _pairs(problem: Problem, products: list[ProductAgent]) -> list[PairTerms]:
     return terms
 
 
+def _outside(name: str) -> str:
+    return (f"agent {name!r}: its initial state is outside the domain of its local "
+            "controller")
+
+
 def _in(ctx: Context, u: BDDNode, values: dict[IntVar, int]) -> bool:
     return ctx.restrict(u, values) == ctx.true
 
@@ -275,14 +287,20 @@ def _solve(game: Game, products: list[ProductAgent], names: list[str],
 def synthesize(problem: Problem, method: Method | str = Method.PROPOSED,
                local: ControllerKind | str = ControllerKind.PERMISSIVE,
                ctx: Context | None = None, layout: Layout | str = Layout.AGENTS,
-               progress: Report | None = None, max_memory: int | None = None) -> Result:
+               progress: Report | None = None, max_memory: int | None = None,
+               workers: int = 1) -> Result:
     """Run one method on ``problem``; an unrealisable task is a result, not an error.
 
     ``progress`` receives a :class:`~mas_bdd.progress.ProgressEvent` as each step starts
     and at every fixpoint iteration (with the iterate's BDD size).  ``max_memory``
     (bytes; for a new context) caps the BDD manager: a run that reaches it is a result
     with ``out_of_memory`` set and the step it was in, not a crash of the machine.
+    ``workers`` > 1 solves the proposed method's local games (step 1) in that many
+    processes at most (see :mod:`mas_bdd.mas.local`), with the same result; progress
+    and the memory cap then cover the parent process only.
     """
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers must be a positive integer, got {workers!r}")
     method = Method(method)
     local = ControllerKind(local)
     layout = Layout(layout)
@@ -294,7 +312,7 @@ def synthesize(problem: Problem, method: Method | str = Method.PROPOSED,
     start = time.perf_counter()
     try:
         return _synthesize(problem, method, local, ctx, layout, progress, reporter, clock,
-                           start)
+                           start, workers)
     except ProblemError:
         raise
     except (RuntimeError, ValueError, MemoryError) as e:
@@ -314,8 +332,9 @@ def synthesize(problem: Problem, method: Method | str = Method.PROPOSED,
 
 def _synthesize(problem: Problem, method: Method, local: ControllerKind, ctx: Context,
                 layout: Layout, progress: Report | None, reporter: Reporter, clock: _Clock,
-                start: float) -> Result:
-    products, initial, avoided = _setup(problem, clock, ctx, layout)
+                start: float, workers: int) -> Result:
+    tasks = _tasks(problem, clock)
+    products, initial, avoided = _setup(problem, tasks, clock, ctx, layout)
     clock.agent = None
     hook = None
     if progress is not None:
@@ -332,30 +351,23 @@ def _synthesize(problem: Problem, method: Method, local: ControllerKind, ctx: Co
 
     constraints = [p.model.admissible for p in products]
     if method is Method.PROPOSED:
-        alone = len(products) == 1 and not problem.barriers
-        for k, p in enumerate(products):
-            clock.agent = problem.agents[k].name
-            game = Game(ctx, [p.player()], [p.model.admissible], hook)
-            sol = clock.run("local", _solve, game, [p], [problem.agents[k].name])
-            here = {v: initial[v] for v in p.state}
+        from mas_bdd.mas.local import local_controllers, solve_local  # builds on this module
+
+        if len(products) == 1 and not problem.barriers:
+            # one agent and no barrier: step 3 would solve the same game again
+            name = clock.agent = problem.agents[0].name
+            one = solve_local(ctx, products[0], name, initial, None, clock, hook)
+            if not one.in_domain:
+                return finish(None, "local", _outside(name))
+            sol = one.solved
             if sol.memory is not None:
-                here[sol.memory.var] = sol.memory.initial
-            if not _in(ctx, sol.winning, here):
-                return finish(None, "local", f"agent {problem.agents[k].name!r}: its initial "
-                              "state is outside the domain of its local controller")
-            if alone:
-                # one agent and no barrier: step 3 would solve the same game again
-                if sol.memory is not None:
-                    initial[sol.memory.var] = sol.memory.initial
-                return finish(clock.run("local", sol.strategy), None, "", sol.game, sol.memory)
-            if local is ControllerKind.PERMISSIVE:
-                ck = clock.run("local", permissive, sol.game, sol.winning)
-            else:
-                ck = clock.run("local", sol.strategy)
-            # a local memory only prunes inputs here: step 3 solves with its own
-            relation = ck.relation
-            if sol.memory is not None:
-                relation = ctx.exist(relation, [sol.memory.var])
+                initial[sol.memory.var] = sol.memory.initial
+            return finish(clock.run("local", sol.strategy), None, "", sol.game, sol.memory)
+        relations = local_controllers(problem, tasks, products, initial, ctx, local, layout,
+                                      clock, hook, workers)
+        for k, relation in enumerate(relations):
+            if relation is None:
+                return finish(None, "local", _outside(problem.agents[k].name))
             constraints[k] = relation
     clock.agent = None
     try:
