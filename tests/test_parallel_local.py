@@ -24,7 +24,7 @@ from mas_bdd.cli import main
 from mas_bdd.io import load_spec
 from mas_bdd.mas import STEPS, Layout, Problem, synthesize
 from mas_bdd.mas import local as local_mod
-from mas_bdd.mas.pipeline import _Clock, _setup, _tasks
+from mas_bdd.mas.setup import Clock, build_agents, translate_tasks
 from mas_bdd.progress import Reporter
 from mas_bdd.symbolic import Context
 from mas_bdd.synthesis import ControllerKind
@@ -43,9 +43,9 @@ NO_T2 = (T2, "t2 = [[0.6, 1.4], [8.6, 9.4]]")
 def step_one(problem: Problem, workers: int, kind=ControllerKind.PERMISSIVE,
              layout=Layout.AGENTS, ctx: Context | None = None):
     """The local relations of step 1 on ``ctx`` (set up there once)."""
-    clock = _Clock(Reporter(None))
-    tasks = _tasks(problem, clock)
-    products, initial, _ = _setup(problem, tasks, clock, ctx, layout)
+    clock = Clock(Reporter(None))
+    tasks = translate_tasks(problem, clock)
+    products, initial, _ = build_agents(problem, tasks, clock, ctx, layout)
     return local_mod.local_controllers(problem, tasks, products, initial, ctx, kind, layout,
                                        clock, None, workers)
 

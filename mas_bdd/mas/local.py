@@ -5,7 +5,7 @@ solved in a process pool ("spawn" processes, so no CUDD manager is shared by a f
 Each worker receives one agent (its automaton as HOA text, since an automaton holds a
 BDD manager of its own, and its formula), declares that agent's variables on a fresh
 :class:`~mas_bdd.symbolic.Context` with the names the parent uses, builds its
-abstraction and product with the pipeline's own functions, solves its local game
+abstraction and product with the functions of :mod:`mas_bdd.mas.setup`, solves its local game
 (:func:`solve_local`, which the sequential path runs too) and sends back whether the
 initial state lies in the local domain and the local controller, memory projected out,
 as DDDMP text.  The parent loads that into its own manager (``dd.cudd`` matches the
@@ -38,8 +38,8 @@ from pathlib import Path
 
 from mas_bdd.automata import Automaton, from_hoa, to_hoa
 from mas_bdd.ltl import Formula
-from mas_bdd.mas.pipeline import Layout, ProblemError, _Clock, _in, _setup, _solve
 from mas_bdd.mas.problem import Agent, Problem
+from mas_bdd.mas.setup import Clock, Layout, ProblemError, build_agents, holds, solve_tasks
 from mas_bdd.progress import ProgressEvent, Reporter
 from mas_bdd.symbolic import BDDNode, Context, IntVar
 from mas_bdd.synthesis import ControllerKind, Game, ProductAgent, Solved, permissive
@@ -59,15 +59,15 @@ class Local:
 
 
 def solve_local(ctx: Context, product: ProductAgent, name: str, initial: dict[IntVar, int],
-                kind: ControllerKind | None, clock: _Clock, hook=None) -> Local:
+                kind: ControllerKind | None, clock: Clock, hook=None) -> Local:
     """The local game of one agent (step 1 of the proposed method); ``kind`` None skips
     the controller relation (the caller takes a strategy from ``solved``)."""
     game = Game(ctx, [product.player()], [product.model.admissible], hook)
-    sol = clock.run("local", _solve, game, [product], [name])
+    sol = clock.run("local", solve_tasks, game, [product], [name])
     here = {v: initial[v] for v in product.state}
     if sol.memory is not None:
         here[sol.memory.var] = sol.memory.initial
-    if not _in(ctx, sol.winning, here):
+    if not holds(ctx, sol.winning, here):
         return Local(sol, False, None)
     if kind is None:
         return Local(sol, True, None)
@@ -84,7 +84,7 @@ def solve_local(ctx: Context, product: ProductAgent, name: str, initial: dict[In
 
 def local_controllers(problem: Problem, tasks: list[tuple[Formula | None, Automaton]],
                       products: list[ProductAgent], initial: dict[IntVar, int],
-                      ctx: Context, kind: ControllerKind, layout: Layout, clock: _Clock,
+                      ctx: Context, kind: ControllerKind, layout: Layout, clock: Clock,
                       hook=None, workers: int = 1) -> list[BDDNode | None]:
     """Every agent's local controller relation, in agent order, up to the first agent
     whose initial state is outside its local domain (None there, and nothing after it),
@@ -104,7 +104,7 @@ def local_controllers(problem: Problem, tasks: list[tuple[Formula | None, Automa
 
 
 def _here(name: str, product: ProductAgent, initial: dict[IntVar, int], ctx: Context,
-          kind: ControllerKind, clock: _Clock, hook) -> BDDNode | None:
+          kind: ControllerKind, clock: Clock, hook) -> BDDNode | None:
     """One agent's relation solved in this process (None outside its domain)."""
     clock.agent = name
     one = solve_local(ctx, product, name, initial, kind, clock, hook)
@@ -155,7 +155,7 @@ def _jobs(problem: Problem, tasks: list[tuple[Formula | None, Automaton]],
 
 def _in_pool(problem: Problem, jobs: list[bytes], products: list[ProductAgent],
              initial: dict[IntVar, int], ctx: Context, kind: ControllerKind,
-             clock: _Clock, hook, workers: int) -> list[BDDNode | None]:
+             clock: Clock, hook, workers: int) -> list[BDDNode | None]:
     """The relations of :func:`local_controllers` from a pool; the step's time is the
     wall time of the whole phase (processes started, games solved, BDDs loaded)."""
     reporter = clock.reporter
@@ -225,10 +225,10 @@ def _work(payload: bytes) -> _Reply:
 
 
 def _solve_job(job: _Job, ctx: Context, start: float) -> _Reply:
-    clock = _Clock(Reporter(None))
+    clock = Clock(Reporter(None))
     clock.agent = name = job.agent.name
     try:
-        (product,), initial, _ = _setup(Problem(job.problem, (job.agent,)),
+        (product,), initial, _ = build_agents(Problem(job.problem, (job.agent,)),
                                         [(job.formula, from_hoa(job.hoa))], clock, ctx,
                                         job.layout)
         one = solve_local(ctx, product, name, initial, job.kind, clock)
