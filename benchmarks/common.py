@@ -40,3 +40,12 @@ def run_fresh(script: Path, args: list[str], timeout: float) -> dict[str, Any]:
     record = json.loads(lines[-1][len(MARK):])
     record["elapsed"] = elapsed  # including interpreter start-up and imports
     return record
+
+
+def write_results(out: Path, name: str, data: dict[str, Any], markdown: str) -> list[Path]:
+    """Write ``out/name.json`` (the data) and ``out/name.md``; return both paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / f"{name}.json", out / f"{name}.md"]
+    paths[0].write_text(json.dumps(data, indent=2) + "\n")
+    paths[1].write_text(markdown)
+    return paths

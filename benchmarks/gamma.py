@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from common import MARK, ROOT, machine_info, run_fresh
+from common import MARK, ROOT, machine_info, run_fresh, write_results
 
 from mas_bdd.mas import STEPS
 
@@ -240,10 +240,7 @@ def main(argv: list[str] | None = None) -> int:
             "medians": medians(runs, gammas, methods),
         }
     data = {"specs": specs}
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "gamma.json").write_text(json.dumps(data, indent=2) + "\n")
-    (args.out / "gamma.md").write_text(markdown(data))
-    written = [args.out / "gamma.json", args.out / "gamma.md"]
+    written = write_results(args.out, "gamma", data, markdown(data))
     try:
         written += plot(data, args.out)
     except ImportError:

@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from common import MARK, ROOT, machine_info, run_fresh
+from common import MARK, ROOT, machine_info, run_fresh, write_results
 
 STEPS = ("abstraction", "translation", "local", "compose", "global", "total")
 
@@ -237,11 +237,8 @@ def main(argv: list[str] | None = None) -> int:
         "runs": runs,
         "medians": summarise(runs, agents, methods),
     }
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "paper.json").write_text(json.dumps(data, indent=2) + "\n")
-    (args.out / "paper.md").write_text(markdown(data))
-    print(f"[paper] wrote {args.out / 'paper.json'} and {args.out / 'paper.md'}",
-          file=sys.stderr)
+    written = write_results(args.out, "paper", data, markdown(data))
+    print(f"[paper] wrote {written[0]} and {written[1]}", file=sys.stderr)
     return 1 if any(r["status"] == "error" for r in runs) else 0
 
 

@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from common import MARK, ROOT, machine_info, run_fresh
+from common import MARK, ROOT, machine_info, run_fresh, write_results
 
 SPECS = ("vehicle-maze", "dcdc")
 
@@ -156,11 +156,8 @@ def main(argv: list[str] | None = None) -> int:
             "config": {"runs": args.runs, "specs": args.specs, "timeout": args.timeout},
             "reference": REFERENCE, "runs": runs,
             "medians": summarise(runs, args.specs)}
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "scots.json").write_text(json.dumps(data, indent=2) + "\n")
-    (args.out / "scots.md").write_text(markdown(data))
-    print(f"[scots] wrote {args.out / 'scots.json'} and {args.out / 'scots.md'}",
-          file=sys.stderr)
+    written = write_results(args.out, "scots", data, markdown(data))
+    print(f"[scots] wrote {written[0]} and {written[1]}", file=sys.stderr)
     return 1 if any(r["status"] == "error" for r in runs) else 0
 
 
