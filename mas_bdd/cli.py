@@ -111,7 +111,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             try:
                 with ProgressBar(f"{problem.name} {method.value}", args.quiet) as bar:
                     result = synthesize(problem, method, ControllerKind(args.local),
-                                        progress=bar, max_memory=args.memory,
+                                        progress=bar.report, max_memory=args.memory,
                                         workers=args.workers)
             except ProblemError as e:
                 return _fail(str(spec_error(args.spec, problem, e)), 2)

@@ -58,6 +58,12 @@ class ProgressBar:
         self.bar = tqdm(desc=label, bar_format="{desc} [{elapsed}]", leave=False,
                         disable=True if quiet else None, mininterval=0.2)
 
+    @property
+    def report(self) -> Report | None:
+        """This display as a callback, or None when it is off (so the library does not
+        measure BDD sizes for nobody)."""
+        return None if self.bar.disable else self
+
     def __call__(self, e: ProgressEvent) -> None:
         who = f" {e.agent}" if e.agent else ""
         what = f" {e.phase} {e.iteration}: {e.nodes:,} nodes" if e.iteration else ""
