@@ -42,7 +42,15 @@ from mas_bdd.io import (
 )
 from mas_bdd.io.families import add_gen_parser
 from mas_bdd.ltl import Formula, LTLSyntaxError, Polarity, ap_polarities, parse
-from mas_bdd.mas import STEPS, BarrierError, Method, Problem, ProblemError, synthesize
+from mas_bdd.mas import (
+    STEPS,
+    BarrierError,
+    Layout,
+    Method,
+    Problem,
+    ProblemError,
+    synthesize,
+)
 from mas_bdd.progress import ProgressBar
 from mas_bdd.sim import SimulationError, plots, simulate
 from mas_bdd.sim.closed_loop import simulate_refined
@@ -94,7 +102,7 @@ def _hint(problem: Problem) -> str:
 
 def cmd_run(args: argparse.Namespace) -> int:
     try:
-        problem = load_spec(args.spec, gamma=args.gamma)
+        problem = load_spec(args.spec, gamma=args.gamma, eta=args.eta)
     except SpecError as e:
         return _fail(str(e), 2)
     methods = [Method.PROPOSED, Method.MONOLITHIC] if args.method == "both" else [
@@ -111,8 +119,9 @@ def cmd_run(args: argparse.Namespace) -> int:
             try:
                 with ProgressBar(f"{problem.name} {method.value}", args.quiet) as bar:
                     result = synthesize(problem, method, ControllerKind(args.local),
-                                        progress=bar.report, max_memory=args.memory,
-                                        workers=args.workers)
+                                        layout=args.layout, progress=bar.report,
+                                        max_memory=args.memory, workers=args.workers,
+                                        reordering=args.reorder)
             except ProblemError as e:
                 return _fail(str(spec_error(args.spec, problem, e)), 2)
             if args.save_controller and result.realizable:
@@ -161,7 +170,7 @@ def _sim_line(method: str, reached: dict, hits: int, visits: dict) -> str:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     try:
-        problem = load_spec(args.spec)
+        problem = load_spec(args.spec, eta=args.eta)
         loaded = load_controller(args.controller, problem, args.spec)
     except (SpecError, ControllerFileError) as e:
         return _fail(str(e), 2)
@@ -301,6 +310,22 @@ def _gamma(text: str) -> float:
     return g
 
 
+def _eta(text: str) -> float:
+    try:
+        e = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not 0 < e < float("inf"):
+        raise argparse.ArgumentTypeError(f"the cell width must be positive, got {text}")
+    return e
+
+
+def _eta_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--eta", type=_eta, default=None,
+                   help="cell width of every grid dimension of every agent, instead of the "
+                   "spec's eta (the grid bounds must be whole multiples of it)")
+
+
 def _gib(text: str) -> int:
     """A memory cap in GiB (positive, finite), as bytes."""
     try:
@@ -351,6 +376,12 @@ def build_parser() -> argparse.ArgumentParser:
                      help="override the spec's barrier.gamma (in (0, 1))")
     run.add_argument("--local", choices=[k.value for k in ControllerKind], default="permissive",
                      help="kind of local controller in step 1")
+    _eta_option(run)
+    run.add_argument("--layout", choices=[k.value for k in Layout], default="agents",
+                     help="BDD variable order: one block per agent (default), or all agents' "
+                     "positions interleaved bit by bit (small distance comparators)")
+    run.add_argument("--reorder", action="store_true",
+                     help="let CUDD reorder the BDD variables dynamically (sifting)")
     run.add_argument("--out", default=None, help="output folder (default results/<name>/)")
     _simulation_options(run)
     run.add_argument("--save-controller", metavar="FILE", default=None,
@@ -367,6 +398,7 @@ def build_parser() -> argparse.ArgumentParser:
     si = sub.add_parser("simulate", help="simulate a saved controller on its spec file, "
                         "without synthesis")
     si.add_argument("spec")
+    _eta_option(si)
     si.add_argument("--controller", metavar="FILE", required=True,
                     help="a controller file written by `run --save-controller`")
     _simulation_options(si)

@@ -84,10 +84,10 @@ def test_files_agree(sequential):
     assert len(table) == len(data["medians"])
     for line, row in zip(table, data["medians"], strict=True):
         cells = [c.strip() for c in line.strip("|").split("|")]
-        assert cells[2:4] == [row["method"], f"{row['gamma']:g}"]
-        assert cells[5] == "ok"
-        assert float(cells[6]) == pytest.approx(row["time_total"], abs=5e-4)
-        assert int(cells[12].replace(",", "")) == row["size"]
+        assert cells[2:5] == [row["method"], f"{row['gamma']:g}", "spec"]
+        assert cells[6] == "ok"
+        assert float(cells[7]) == pytest.approx(row["time_total"], abs=5e-4)
+        assert int(cells[13].replace(",", "")) == row["size"]
     if plots.available():
         for what in ("size", "time"):
             assert prefix.with_name(f"sweep-gamma-{what}.png").stat().st_size > 0
@@ -129,6 +129,34 @@ def test_family_member(tmp_path):
     assert r["min_distance"] is None and r["all_reached"] is None  # not simulated
 
 
+def test_eta_sweep(tmp_path):
+    """η sets the cells of every run: the domain counts the cells of the finer grid."""
+    rc, data = bench(tmp_path / "e", PAPER2, "--etas", "1", "0.5", "--methods", "monolithic",
+                     "--runs", "1", "--no-simulate", "--executor", "sequential")
+    assert rc == 0
+    fine, coarse = data["runs"]
+    assert (fine["eta"], coarse["eta"]) == (0.5, 1.0)  # sorted
+    assert fine["status"] == coarse["status"] == "ok"
+    # 21 × 21 cells per agent at η = 0.5 against 11 × 11 at η = 1 (the same bounds): the
+    # joint domain grows about (441 / 121)² ≈ 13 times
+    assert 10 * coarse["domain"] < fine["domain"] < 16 * coarse["domain"]
+    assert data["config"]["etas"] == [0.5, 1.0]
+    assert "--etas 1 0.5" in data["config"]["command"]
+
+
+def test_layout_and_reordering_keep_the_controller(sequential, tmp_path):
+    """Another variable order, fixed or reordered on the fly, is the same controller."""
+    ref = {(r["gamma"], r["method"]): r for r in sequential[1]["runs"]}
+    for extra in (["--layout", "interleaved"], ["--reorder"]):
+        rc, data = bench(tmp_path / extra[0].strip("-"), PAPER2, "--gammas", "0.5",
+                         "--runs", "1", "--no-simulate", "--executor", "sequential", *extra)
+        assert rc == 0
+        for r in data["runs"]:
+            same = ref[(r["gamma"], r["method"])]
+            assert (r["status"], r["size"], r["domain"]) == ("ok", same["size"], same["domain"])
+        assert extra[0] in data["config"]["command"]
+
+
 @pytest.mark.parametrize(("argv", "words"), [
     (["--family", "nope", "--agents", "2"], "unknown family 'nope'; known families: ring-swap"),
     (["--family", "ring-swap", "--agents", "1"], "at least 2 agents"),
@@ -139,6 +167,10 @@ def test_family_member(tmp_path):
     ([str(PAPER2), "--gammas", "0.5", "1"], "open interval (0, 1)"),
     ([str(PAPER2), "--gammas", "x"], "open interval (0, 1)"),
     ([str(PAPER2), "--runs", "0"], "--runs"),
+    ([str(PAPER2), "--etas", "0"], "--etas: expected a positive cell width"),
+    ([str(PAPER2), "--etas", "0.3"], "η = 0.3 does not fit"),
+    (["--family", "ring-swap", "--agents", "2", "--etas", "0.7"], "η = 0.7 does not fit"),
+    ([str(PAPER2), "--layout", "random"], "invalid choice: 'random'"),
     ([str(PAPER2), "--timeout", "0"], "--timeout: expected a positive number"),
     ([str(PAPER2), "--timeout", "-3"], "--timeout"),
     ([str(PAPER2), "--memory", "0"], "--memory"),
@@ -177,7 +209,8 @@ def test_dask_missing(monkeypatch, tmp_path, capsys):
 
 def _record(**kw) -> dict:
     base = dict.fromkeys(FIELDS)
-    base.update(spec="s", source="s.toml", method="proposed", gamma=0.5, agents=2, run=1,
+    base.update(spec="s", source="s.toml", method="proposed", gamma=0.5, eta=None, agents=2,
+                run=1,
                 status="ok", message="")
     return {**base, **kw}
 

@@ -127,6 +127,28 @@ def test_gamma_option_out_of_range(capsys, value, words):
     assert "argument --gamma" in msg and words in msg
 
 
+def test_eta_layout_and_reorder_options(capsys, tmp_path):
+    """--layout and --reorder change the BDD variable order, not the controller; --eta
+    refines every grid (more cells: a larger domain)."""
+    def summary(*args) -> dict:
+        out = tmp_path / "_".join(a.strip("-") for a in args) if args else tmp_path / "ref"
+        rc, _, err = run(capsys, "run", SPECS / "paper-2-agents.toml", "--quiet", "--out", out,
+                         *args)
+        assert rc == 0, err
+        return json.loads((out / "summary.json").read_text())["controller"]
+
+    ref = summary()
+    for args in (("--layout", "interleaved"), ("--reorder",)):
+        got = summary(*args)
+        assert (got["size"], got["domain"]) == (ref["size"], ref["domain"])
+    assert summary("--eta", "0.5")["domain"] > 10 * ref["domain"]
+    rc, out, err = run(capsys, "run", SPECS / "paper-2-agents.toml", "--eta", "0.3")
+    assert rc == 2 and out == ""
+    assert "with the eta override 0.3 the grid of agents[0] does not fit" in one_paragraph(err)
+    rc, _, err = run(capsys, "run", SPECS / "paper-2-agents.toml", "--eta", "-1")
+    assert rc == 2 and "argument --eta" in one_paragraph(err)
+
+
 def test_usage_errors_exit_2(capsys):
     rc, _, err = run(capsys, "run", SPECS / "paper-2-agents.toml", "--method", "best")
     assert rc == 2 and "argument --method" in one_paragraph(err)

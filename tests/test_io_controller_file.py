@@ -160,6 +160,22 @@ def test_cli_saves_and_simulates_a_controller(capsys, tmp_path):
     assert rc == 0 and out.startswith("proposed: reached {'a1': False, 'a2': False}")
 
 
+def test_cli_simulates_a_controller_of_refined_cells(capsys, tmp_path):
+    """A controller synthesised with --eta is simulated with the same --eta; without it
+    the grid differs from the file's, which is named."""
+    file = tmp_path / "fine.mbc"
+    rc, out, err = run(capsys, "run", PAPER, "--eta", "0.5", "--quiet", "--out",
+                       tmp_path / "out", "--method", "monolithic", "--save-controller", file)
+    assert rc == 0, err
+    line = next(s for s in out.splitlines() if s.startswith("monolithic: reached"))
+    rc, out, err = run(capsys, "simulate", PAPER, "--eta", "0.5", "--controller", file)
+    assert (rc, err, out) == (0, "", line + "\n")
+    rc, out, err = run(capsys, "simulate", PAPER, "--controller", file)
+    assert (rc, out) == (2, "")
+    assert err.startswith(f"mas-bdd: controller file {file} was made for a different spec "
+                          "(problem.agents[0].grid"), err
+
+
 def test_cli_rejects_saving_two_controllers(capsys, tmp_path):
     rc, out, err = run(capsys, "run", PAPER, "--method", "both", "--save-controller",
                        tmp_path / "c.mbc")

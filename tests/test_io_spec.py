@@ -57,6 +57,22 @@ def test_gamma_override_and_affine_dynamics(tmp_path):
         load_spec(path, gamma=1.0)
 
 
+def test_eta_override_sets_every_grid(tmp_path):
+    """The override replaces the arena's and each agent's own eta; a width that does not
+    divide the bounds is an error naming the override."""
+    path = altered(tmp_path, ('name = "a1"', 'name = "a1"\neta = [2, 2]'))
+    p = load_spec(path, eta=0.5)
+    for a in p.agents:
+        assert a.grid.eta == (0.5, 0.5) and a.grid.shape == (21, 21)
+        assert (a.grid.lower, a.grid.upper) == ((0.0, 0.0), (10.0, 10.0))
+    with pytest.raises(SpecError, match=r"with the eta override 0.3 the grid of agents\[0\] "
+                       r"does not fit: .*not a whole number of cells"):
+        load_spec(path, eta=0.3)
+    for bad in (0, -1.0, float("nan"), True, "1"):
+        with pytest.raises(ValueError, match="the eta override must be a positive number"):
+            load_spec(path, eta=bad)
+
+
 def test_an_agent_overrides_an_arena_field(tmp_path):
     path = altered(tmp_path, ('name = "a1"', 'name = "a1"\neta = [2, 2]'))
     p = load_spec(path)

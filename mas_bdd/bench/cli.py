@@ -1,5 +1,5 @@
-"""``mas-bdd bench``: sweep spec files (or a family over numbers of agents) × methods × γ
-× repeated runs, each run in a fresh process under a time and memory cap, and write
+"""``mas-bdd bench``: sweep spec files (or a family over numbers of agents) × methods × η
+× γ × repeated runs, each run in a fresh process under a time and memory cap, and write
 NAME.json, NAME.csv, NAME.md and plots.
 
 Exit status: 0 every run ended (ok, unrealisable, timeout or out-of-memory), 1 some run
@@ -15,7 +15,16 @@ from pathlib import Path
 from typing import Any
 
 from mas_bdd.bench.executors import EXECUTORS, ExecutorError, default_workers, open_executor
-from mas_bdd.bench.grid import METHODS, BenchError, Input, build_tasks, family_inputs, spec_input
+from mas_bdd.bench.grid import (
+    LAYOUTS,
+    METHODS,
+    BenchError,
+    Input,
+    Options,
+    build_tasks,
+    family_inputs,
+    spec_input,
+)
 from mas_bdd.bench.isolate import Limits
 from mas_bdd.bench.machine import machine_info
 from mas_bdd.bench.plots import plot_all
@@ -37,6 +46,7 @@ def _number(kind: type, check, what: str):
 
 _gamma = _number(float, lambda g: 0 < g < 1, "a number in the open interval (0, 1)")
 _positive = _number(float, lambda v: v > 0, "a positive number")
+_eta = _number(float, lambda v: 0 < v < float("inf"), "a positive cell width")
 _runs = _number(int, lambda n: n >= 1, "an integer of at least 1")
 _agents = _number(int, lambda n: True, "an integer")
 _seed = _number(int, lambda n: n >= 0, "a non-negative integer")
@@ -58,6 +68,9 @@ def add_bench_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
                    help="methods (default: both)")
     p.add_argument("--gammas", type=_gamma, nargs="+", default=None, metavar="G",
                    help="values of the barrier's γ in (0, 1) (default: each spec's own)")
+    p.add_argument("--etas", type=_eta, nargs="+", default=None, metavar="E",
+                   help="cell widths η: each sets every grid dimension of every agent "
+                   "(default: each spec's own eta)")
     p.add_argument("--runs", type=_runs, default=3, help="runs per point (default 3)")
     p.add_argument("--timeout", type=_positive, default=900.0, metavar="SECONDS",
                    help="wall-clock cap per run, then status timeout (default 900)")
@@ -78,6 +91,10 @@ def add_bench_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
                    "results/bench-<first spec>)")
     p.add_argument("--seed", type=_seed, default=0,
                    help="the simulation of run k uses seed SEED + k - 1 (default 0)")
+    p.add_argument("--layout", choices=LAYOUTS, default="agents",
+                   help="BDD variable order of every run (see `mas-bdd run --help`)")
+    p.add_argument("--reorder", action="store_true",
+                   help="let CUDD reorder the BDD variables dynamically in every run")
     p.add_argument("--no-simulate", dest="simulate", action="store_false",
                    help="skip the closed-loop simulation")
     p.add_argument("--quiet", action="store_true",
@@ -110,6 +127,8 @@ def _command(args: argparse.Namespace) -> str:
     words += ["--methods", *args.methods]
     if args.gammas:
         words += ["--gammas", *(f"{g:g}" for g in args.gammas)]
+    if args.etas:
+        words += ["--etas", *(f"{e:g}" for e in args.etas)]
     words += ["--runs", str(args.runs), "--timeout", f"{args.timeout:g}"]
     if args.memory:
         words += ["--memory", f"{args.memory:g}"]
@@ -118,6 +137,10 @@ def _command(args: argparse.Namespace) -> str:
         words += ["--workers", str(args.workers)]
     if args.scheduler:
         words += ["--scheduler", args.scheduler]
+    if args.layout != "agents":
+        words += ["--layout", args.layout]
+    if args.reorder:
+        words.append("--reorder")
     if args.seed:
         words += ["--seed", str(args.seed)]
     if not args.simulate:
@@ -129,7 +152,9 @@ def _config(args: argparse.Namespace, workers: int) -> dict[str, Any]:
     return {"command": _command(args), "specs": args.specs, "family": args.family,
             "agents": sorted(set(args.agents)) if args.agents else None,
             "methods": list(dict.fromkeys(args.methods)),
-            "gammas": sorted(set(args.gammas)) if args.gammas else None, "runs": args.runs,
+            "gammas": sorted(set(args.gammas)) if args.gammas else None,
+            "etas": sorted(set(args.etas)) if args.etas else None, "runs": args.runs,
+            "layout": args.layout, "reordering": args.reorder,
             "timeout": args.timeout, "memory_gb": args.memory, "executor": args.executor,
             "workers": None if args.executor == "sequential" or args.scheduler else workers,
             "scheduler": args.scheduler, "simulate": args.simulate, "seed": args.seed}
@@ -151,7 +176,8 @@ class _Bar:
 
     def __call__(self, record: dict[str, Any]) -> None:
         if self.bar is not None:
-            self.bar.set_postfix_str(f"{record['spec']} {record['method']} "
+            eta = "" if record["eta"] is None else f" η={record['eta']:g}"
+            self.bar.set_postfix_str(f"{record['spec']} {record['method']}{eta} "
                                      f"γ={record['gamma']:g}: {record['status']}",
                                      refresh=False)
             self.bar.update(1)
@@ -166,8 +192,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
         return _fail("--scheduler needs --executor dask")
     try:
         inputs = _inputs(args)
-        tasks = build_tasks(inputs, args.methods, args.gammas, args.runs, args.simulate,
-                            args.seed)
+        options = Options(args.layout, args.reorder, args.simulate, args.seed)
+        tasks = build_tasks(inputs, args.methods, args.gammas, args.runs, options, args.etas)
     except BenchError as e:
         return _fail(str(e))
     prefix = Path(args.out) if args.out else Path("results") / f"bench-{inputs[0].name}"

@@ -1,5 +1,6 @@
 """The sweep's tasks: every input (a spec file, or a family member generated for a number
-of agents) × parameter (γ) × method × repeated run, checked before anything runs.
+of agents) × parameters (cell width η, γ) × method × repeated run, checked before
+anything runs.
 
 The tasks run round by round (every point of run 1, then of run 2, …), so drift of the
 machine hits every point alike; records are reported in :attr:`Task.order`.
@@ -32,19 +33,34 @@ class Input:
 
 
 @dataclass(frozen=True)
+class Options:
+    """What every run of a sweep shares besides its point: BDD variable order, dynamic
+    reordering, simulation and its first seed."""
+
+    layout: str = "agents"
+    reordering: bool = False
+    simulate: bool = True
+    seed: int = 0
+
+
+@dataclass(frozen=True)
 class Task:
-    """One run: a method on an input at one γ; ``run`` counts from 1."""
+    """One run: a method on an input at one (η, γ); ``run`` counts from 1; ``eta`` None
+    is the spec's own cell width."""
 
     index: int  # position in the execution order
-    order: tuple[int, int, int, int]  # (input, γ, method, run): the order of the records
+    order: tuple[int, int, int, int, int]  # (input, η, γ, method, run): the records' order
     spec: str
     source: str
     path: str | None
     text: str
     method: str
     gamma: float
+    eta: float | None
     agents: int
     run: int
+    layout: str
+    reordering: bool
     simulate: bool
     seed: int  # the simulation's seed
 
@@ -95,11 +111,40 @@ def _gammas(gammas: Sequence[float] | None) -> list[float] | None:
     return sorted(set(gammas))
 
 
+def _etas(inputs: Sequence[Input], etas: Sequence[float] | None) -> list[float | None]:
+    """The cell widths, each checked against every input's grids (a width that does not
+    divide a grid's extent is refused here, not in a run)."""
+    if etas is None:
+        return [None]
+    from mas_bdd.io import SpecError, load_spec
+
+    bad = [e for e in etas if not 0 < e < float("inf")]
+    if bad:
+        raise BenchError(f"η must be a positive number, got {bad[0]:g}")
+    grid = sorted(set(etas))
+    with tempfile.TemporaryDirectory(prefix="mas-bdd-bench-") as tmp:
+        for inp in inputs:
+            path = inp.path or Path(tmp) / f"{inp.name}.toml"
+            if inp.path is None:
+                path.write_text(inp.text, encoding="utf-8")
+            for e in grid:
+                try:
+                    load_spec(path, eta=e)
+                except SpecError as err:
+                    shown = inp.path or f"{inp.source} ({inp.name})"
+                    raise BenchError(f"η = {e:g} does not fit {shown}: {err.message}") from None
+    return grid
+
+
+LAYOUTS = ("agents", "interleaved")
+
+
 def build_tasks(inputs: Sequence[Input], methods: Sequence[str],
-                gammas: Sequence[float] | None, runs: int, simulate: bool = True,
-                seed: int = 0) -> list[Task]:
-    """Every (input, γ, method, run), run by run; ``gammas`` None: each spec's own γ.
-    Run k simulates with seed ``seed + k − 1``."""
+                gammas: Sequence[float] | None, runs: int, options: Options = Options(),
+                etas: Sequence[float] | None = None) -> list[Task]:
+    """Every (input, η, γ, method, run), run by run; ``gammas`` None: each spec's own γ,
+    ``etas`` None: each spec's own cells.  Run k simulates with seed
+    ``options.seed + k − 1``."""
     if runs < 1:
         raise BenchError(f"the number of runs must be at least 1, got {runs}")
     unknown = [m for m in methods if m not in METHODS]
@@ -107,14 +152,19 @@ def build_tasks(inputs: Sequence[Input], methods: Sequence[str],
         raise BenchError(f"unknown method {unknown[0]!r}; known methods: {', '.join(METHODS)}")
     if not inputs:
         raise BenchError("nothing to run: give at least one SPEC file or --family")
+    if options.layout not in LAYOUTS:
+        raise BenchError(f"unknown layout {options.layout!r}; known: {', '.join(LAYOUTS)}")
     grid = _gammas(gammas)
+    widths = _etas(inputs, etas)
     methods = list(dict.fromkeys(methods))
     tasks: list[Task] = []
     for run in range(1, runs + 1):
         for i, inp in enumerate(inputs):
-            for j, g in enumerate(grid if grid is not None else [inp.gamma]):
-                for k, m in enumerate(methods):
-                    tasks.append(Task(len(tasks), (i, j, k, run), inp.name, inp.source,
-                                      inp.path, inp.text, m, g, inp.agents, run, simulate,
-                                      seed + run - 1))
+            for h, e in enumerate(widths):
+                for j, g in enumerate(grid if grid is not None else [inp.gamma]):
+                    for k, m in enumerate(methods):
+                        tasks.append(Task(len(tasks), (i, h, j, k, run), inp.name, inp.source,
+                                          inp.path, inp.text, m, g, e, inp.agents, run,
+                                          options.layout, options.reordering,
+                                          options.simulate, options.seed + run - 1))
     return tasks

@@ -106,7 +106,7 @@ def _env() -> dict[str, str]:
 
 def base_record(task: Task) -> dict[str, Any]:
     return {"spec": task.spec, "source": task.source, "method": task.method,
-            "gamma": task.gamma, "agents": task.agents, "run": task.run}
+            "gamma": task.gamma, "eta": task.eta, "agents": task.agents, "run": task.run}
 
 
 def run_isolated(task: Task, limits: Limits) -> dict[str, Any]:

@@ -1,10 +1,10 @@
 """A sweep's plots (matplotlib, the ``plot`` extra), from the medians.
 
 When γ varies: γ against controller size and γ against synthesis time, one panel per
-problem, one line per method (the paper's Fig. 1; an unrealisable point is a cross on
-the time panel).  When the number of agents varies (a family): synthesis time against
-agents on a log scale, one line per method (and γ), runs that did not finish as crosses
-at the time cap.
+problem (and cell width η), one line per method (the paper's Fig. 1; an unrealisable
+point is a cross on the time panel).  When the number of agents varies (a family):
+synthesis time against agents on a log scale, one line per method (and γ, η), runs that
+did not finish as crosses at the time cap.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ def _by(rows: list[dict[str, Any]], *keys: str) -> dict[tuple, list[dict[str, An
 
 
 def _gamma_plots(prefix: Path, rows: list[dict[str, Any]]) -> list[Path]:
-    panels = {k: v for k, v in _by(rows, "spec", "agents").items()
+    panels = {k: v for k, v in _by(rows, "spec", "agents", "eta").items()
               if len({r["gamma"] for r in v}) > 1}
     if not panels:
         return []
@@ -44,7 +44,7 @@ def _gamma_plots(prefix: Path, rows: list[dict[str, Any]]) -> list[Path]:
     for what, label in (("size", "controller size (state-input pairs)"),
                         ("time", "synthesis time (s)")):
         fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 4), squeeze=False)
-        for ax, ((spec, _), mine) in zip(axes[0], panels.items(), strict=True):
+        for ax, ((spec, _, eta), mine) in zip(axes[0], panels.items(), strict=True):
             for (method,), pts in _by(mine, "method").items():
                 pts = sorted(pts, key=lambda r: r["gamma"])
                 if what == "size":
@@ -60,7 +60,7 @@ def _gamma_plots(prefix: Path, rows: list[dict[str, Any]]) -> list[Path]:
                 if what == "time" and lost:
                     ax.plot(*zip(*lost, strict=True), "x", color=line.get_color(),
                             markersize=9, label=f"{method}: unrealisable")
-            ax.set_title(spec)
+            ax.set_title(spec if eta is None else f"{spec}, η = {eta:g}")
             ax.set_xlabel("γ")
             ax.set_ylabel(label)
             ax.grid(alpha=0.3)
@@ -80,10 +80,12 @@ def _agents_plot(prefix: Path, rows: list[dict[str, Any]], timeout: float) -> li
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 4), squeeze=False)
     for ax, ((source,), mine) in zip(axes[0], panels.items(), strict=True):
-        several = len({r["gamma"] for r in mine}) > 1
-        for (method, gamma), pts in _by(mine, "method", "gamma").items():
+        gammas = len({r["gamma"] for r in mine}) > 1
+        etas = len({r["eta"] for r in mine}) > 1
+        for (method, gamma, eta), pts in _by(mine, "method", "gamma", "eta").items():
             pts = sorted(pts, key=lambda r: r["agents"])
-            name = f"{method}, γ = {gamma:g}" if several else method
+            name = method + (f", γ = {gamma:g}" if gammas else "") + (
+                f", η = {'spec' if eta is None else format(eta, 'g')}" if etas else "")
             xy = [(r["agents"], r["time_total"]) for r in pts if r["time_total"] is not None]
             lost = [(r["agents"], timeout) for r in pts if r["time_total"] is None]
             color = None

@@ -1,6 +1,7 @@
 """The fields of a run's record, and medians over the runs of each point.
 
-A record is flat (one CSV row): the point (spec, source, method, gamma, agents, run),
+A record is flat (one CSV row): the point (spec, source, method, gamma, eta — None for
+the spec's own cells —, agents, run),
 how the run ended (status: ok, unrealisable, timeout, out-of-memory, error; the step it
 ended in and a message), the seconds of every step and in total, the controller's size
 (allowed state-input pairs), domain (states) and BDD nodes, peak resident memory, the
@@ -17,7 +18,7 @@ from typing import Any
 from mas_bdd.mas import STEPS
 
 STATUSES = ("ok", "unrealisable", "timeout", "out-of-memory", "error")
-POINT = ("spec", "source", "method", "gamma", "agents")
+POINT = ("spec", "source", "method", "gamma", "eta", "agents")
 TIME_FIELDS = tuple(f"time_{s}" for s in (*STEPS, "total"))
 FIELDS = (*POINT, "run", "status", "step", "message", *TIME_FIELDS, "time_simulate", "size",
           "domain", "bdd_nodes", "min_distance", "all_reached", "peak_rss_mb", "elapsed")

@@ -50,7 +50,7 @@ def _status(row: dict[str, Any]) -> str:
     return row["status"]
 
 
-HEAD = ("spec", "agents", "method", "γ", "runs", "status", "total (s)", *STEPS, "size",
+HEAD = ("spec", "agents", "method", "γ", "η", "runs", "status", "total (s)", *STEPS, "size",
         "domain", "BDD nodes", "peak RSS (MiB)", "min dist", "all reached")
 
 
@@ -59,7 +59,8 @@ def _cells(row: dict[str, Any]) -> list[str]:
     counts = [_num(row[k], ",") for k in ("size", "domain", "bdd_nodes")]
     if row["counts_vary"]:
         counts[0] += " (varies)"
-    return [row["spec"], str(row["agents"]), row["method"], f"{row['gamma']:g}",
+    eta = "spec" if row["eta"] is None else f"{row['eta']:g}"
+    return [row["spec"], str(row["agents"]), row["method"], f"{row['gamma']:g}", eta,
             str(row["runs"]), _status(row), _num(row["time_total"], ".3f"),
             *(_num(row[f"time_{s}"], ".3f") for s in STEPS), *counts,
             _num(row["peak_rss_mb"], ".0f"), _num(row["min_distance"], "g"), reached]
@@ -76,11 +77,14 @@ def markdown(data: dict[str, Any], title: str) -> str:
         where = f"{cfg['executor']} executor, {cfg['workers']} worker(s)"
     sim = (f"min dist and all reached: closed-loop simulation (seed {cfg['seed']} + run − 1)"
            if cfg["simulate"] else "no simulation")
+    order = f"BDD variable order {cfg['layout']}" + (
+        ", dynamic reordering" if cfg["reordering"] else "")
     lines = [
         f"# {title}", "",
         f"`{cfg['command']}`", "",
         f"{cfg['runs']} run(s) per point, each in a fresh process; {where}; time cap "
-        f"{cfg['timeout']:g} s per run{memory}.  Medians over the runs: times in seconds "
+        f"{cfg['timeout']:g} s per run{memory}; {order}; η \"spec\": the spec's own "
+        "cells.  Medians over the runs: times in seconds "
         "(`result.times`) over the runs that finished (ok or unrealisable), counts and "
         "simulation over the ok runs.  Size: allowed (state, input) pairs of the "
         f"controller; domain: its states; {sim}.", "",

@@ -94,11 +94,13 @@ def execute(task: dict[str, Any], tracker: Tracker, memory: int | None = None
     with tempfile.TemporaryDirectory(prefix="mas-bdd-bench-") as tmp:
         tracker.enter("load")
         path = _spec_path(task, Path(tmp))
-        problem = load_spec(path, gamma=task["gamma"])
+        problem = load_spec(path, gamma=task["gamma"], eta=task["eta"])
         tracker.enter("synthesis")
         cap = None if memory is None else int(memory * BDD_SHARE)
         try:
-            result = synthesize(problem, task["method"], progress=tracker, max_memory=cap)
+            result = synthesize(problem, task["method"], layout=task["layout"],
+                                progress=tracker, max_memory=cap,
+                                reordering=task["reordering"])
         except ProblemError as e:
             shown = task["path"] or f"{task['source']} --agents {task['agents']}"
             return {**out, "status": "error", "step": tracker.step,

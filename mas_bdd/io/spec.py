@@ -430,12 +430,25 @@ def _toml_error(path: str, text: str, e: tomllib.TOMLDecodeError) -> SpecError:
                      f"\n  {source}\n  {pad}^")
 
 
+def _eta_override(eta: Any) -> float:
+    if (isinstance(eta, bool) or not isinstance(eta, int | float) or not math.isfinite(eta)
+            or eta <= 0):
+        raise ValueError(f"the eta override must be a positive number, got {eta!r}")
+    return float(eta)
+
+
 def load_spec(path: str | Path, gamma: float | None = None,
-              alpha: Callable[[float], float] | None = None) -> Problem:
+              alpha: Callable[[float], float] | None = None,
+              eta: float | None = None) -> Problem:
     """Read and validate a spec file into a :class:`Problem`.
 
-    ``gamma`` overrides the file's ``barrier.gamma``.  Raises :class:`SpecError`.
+    ``gamma`` overrides the file's ``barrier.gamma``; ``eta`` sets the cell width of
+    every dimension of every agent's grid (the arena's and the agents' own ``eta``), for
+    sweeps over the resolution.  Raises :class:`SpecError` (also when the grid's bounds
+    are not a whole number of cells of the new width).
     """
+    if eta is not None:
+        eta = _eta_override(eta)
     path = str(path)
     r = _Reader(path)
     try:
@@ -456,6 +469,8 @@ def load_spec(path: str | Path, gamma: float | None = None,
     if "description" in raw:
         r.text(raw["description"], "description")
     arena = r.table(raw.get("arena", {}), "arena", ARENA)
+    if eta is not None:
+        arena = {**arena, "eta": eta}
     regions = _regions(r, raw.get("regions", {}))
     agents_raw = raw.get("agents")
     if not isinstance(agents_raw, list) or not agents_raw:
@@ -464,7 +479,15 @@ def load_spec(path: str | Path, gamma: float | None = None,
     agents = []
     seen: dict[str, int] = {}
     for k, a in enumerate(agents_raw):
-        agent = _agent(r, a, k, arena, regions)
+        if eta is not None and isinstance(a, dict):
+            a = {key: v for key, v in a.items() if key != "eta"}
+        try:
+            agent = _agent(r, a, k, arena, regions)
+        except SpecError as e:
+            if eta is None or not e.field.endswith((".eta", ".periodic")):
+                raise
+            raise SpecError(path, "", f"with the eta override {eta:g} the grid of "
+                            f"agents[{k}] does not fit: {e.message}") from None
         if agent.name in seen:
             raise r.fail(f"agents[{k}].name", f"{agent.name!r} is already the name of "
                          f"agents[{seen[agent.name]}]; agent names must be distinct")

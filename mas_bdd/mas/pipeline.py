@@ -96,7 +96,7 @@ def synthesize(problem: Problem, method: Method | str = Method.PROPOSED,
                local: ControllerKind | str = ControllerKind.PERMISSIVE,
                ctx: Context | None = None, layout: Layout | str = Layout.AGENTS,
                progress: Report | None = None, max_memory: int | None = None,
-               workers: int = 1) -> Result:
+               workers: int = 1, reordering: bool = False) -> Result:
     """Run one method on ``problem``; an unrealisable task is a result, not an error.
 
     ``progress`` receives a :class:`~mas_bdd.progress.ProgressEvent` as each step starts
@@ -105,16 +105,19 @@ def synthesize(problem: Problem, method: Method | str = Method.PROPOSED,
     with ``out_of_memory`` set and the step it was in, not a crash of the machine.
     ``workers`` > 1 solves the proposed method's local games (step 1) in that many
     processes at most (see :mod:`mas_bdd.mas.local`), with the same result; progress
-    and the memory cap then cover the parent process only.
+    and the memory cap then cover the parent process only.  ``reordering`` (for a new
+    context) lets CUDD sift the variable order while the BDDs grow, instead of keeping
+    ``layout``'s order.
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers must be a positive integer, got {workers!r}")
     method = Method(method)
     local = ControllerKind(local)
     layout = Layout(layout)
-    if ctx is not None and max_memory is not None:
-        raise ValueError("max_memory caps a new context; give it to Context() instead")
-    ctx = ctx or Context(max_memory=max_memory)
+    if ctx is not None and (max_memory is not None or reordering):
+        raise ValueError("max_memory and reordering configure a new context; give them to "
+                         "Context() instead")
+    ctx = ctx or Context(reordering=reordering, max_memory=max_memory)
     reporter = Reporter(progress)
     clock = Clock(reporter)
     start = time.perf_counter()
