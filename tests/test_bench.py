@@ -58,6 +58,8 @@ def test_sequential_records(sequential):
         assert all(r[f"time_{s}"] >= 0 for s in STEPS)
         assert r["time_total"] >= max(r[f"time_{s}"] for s in STEPS)
         assert r["peak_rss_mb"] > 0 and r["elapsed"] >= r["time_total"]
+        # the controller's BDDs are alive at the end, so the manager held at least as many
+        assert r["peak_live_nodes"] >= r["bdd_nodes"] and r["peak_iterate_nodes"] > 0
     assert data["config"]["gammas"] == [float(g) for g in GAMMAS]
     assert data["machine"]["nproc"] >= 1
 

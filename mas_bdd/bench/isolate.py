@@ -161,6 +161,8 @@ def _supervise(task: Task, limits: Limits) -> dict[str, Any]:
     out: dict[str, Any] = {"elapsed": elapsed}
     event = reader.event
     step = event.get("step") if event else None
+    if event and event.get("peak"):  # the largest iterate before the run was stopped
+        out["peak_iterate_nodes"] = event["peak"]
     if killed == "timeout":
         return {**out, "status": "timeout", "step": step, "peak_rss_mb": peak / 2**20,
                 "message": f"no result within {limits.timeout:g} s; last step: "

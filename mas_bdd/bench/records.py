@@ -4,7 +4,9 @@ A record is flat (one CSV row): the point (spec, source, method, gamma, eta — 
 the spec's own cells —, agents, run),
 how the run ended (status: ok, unrealisable, timeout, out-of-memory, error; the step it
 ended in and a message), the seconds of every step and in total, the controller's size
-(allowed state-input pairs), domain (states) and BDD nodes, peak resident memory, the
+(allowed state-input pairs), domain (states) and BDD nodes, the largest fixpoint iterate
+(BDD nodes, also for a run stopped at a cap: as last reported) and the most nodes the
+BDD manager held alive at once (finished runs), peak resident memory, the
 child's wall time, and with simulation the closest pairwise distance and whether every
 agent reached its target.
 """
@@ -21,9 +23,12 @@ STATUSES = ("ok", "unrealisable", "timeout", "out-of-memory", "error")
 POINT = ("spec", "source", "method", "gamma", "eta", "agents")
 TIME_FIELDS = tuple(f"time_{s}" for s in (*STEPS, "total"))
 FIELDS = (*POINT, "run", "status", "step", "message", *TIME_FIELDS, "time_simulate", "size",
-          "domain", "bdd_nodes", "min_distance", "all_reached", "peak_rss_mb", "elapsed")
-MEASURED = frozenset({*TIME_FIELDS, "time_simulate", "peak_rss_mb", "elapsed"})
-"""Fields that vary from one run of a point to the next (and between executors)."""
+          "domain", "bdd_nodes", "peak_iterate_nodes", "peak_live_nodes", "min_distance",
+          "all_reached", "peak_rss_mb", "elapsed")
+MEASURED = frozenset({*TIME_FIELDS, "time_simulate", "peak_live_nodes", "peak_rss_mb",
+                      "elapsed"})
+"""Fields that vary from one run of a point to the next (and between executors; the
+manager's live nodes depend on when Python frees BDDs)."""
 COUNTS = ("size", "domain", "bdd_nodes")
 FINISHED = ("ok", "unrealisable")  # runs whose times are the whole synthesis
 
@@ -70,8 +75,9 @@ def medians(records: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
         row: dict[str, Any] = {**dict(zip(POINT, key, strict=True)), "runs": len(runs),
                                "status": _status(runs),
                                "step": steps.pop() if len(steps) == 1 else None}
-        for k in (*TIME_FIELDS, "time_simulate", "peak_rss_mb"):
+        for k in (*TIME_FIELDS, "time_simulate", "peak_rss_mb", "peak_live_nodes"):
             row[k] = _median([r[k] for r in done])
+        row["peak_iterate_nodes"] = _median([r["peak_iterate_nodes"] for r in runs], low=True)
         for k in COUNTS:
             row[k] = _median([r[k] for r in ok], low=True)
         row["counts_vary"] = any(len({r[k] for r in ok}) > 1 for k in COUNTS)

@@ -51,7 +51,8 @@ def _status(row: dict[str, Any]) -> str:
 
 
 HEAD = ("spec", "agents", "method", "γ", "η", "runs", "status", "total (s)", *STEPS, "size",
-        "domain", "BDD nodes", "peak RSS (MiB)", "min dist", "all reached")
+        "domain", "BDD nodes", "largest iterate", "peak live nodes", "peak RSS (MiB)",
+        "min dist", "all reached")
 
 
 def _cells(row: dict[str, Any]) -> list[str]:
@@ -63,6 +64,7 @@ def _cells(row: dict[str, Any]) -> list[str]:
     return [row["spec"], str(row["agents"]), row["method"], f"{row['gamma']:g}", eta,
             str(row["runs"]), _status(row), _num(row["time_total"], ".3f"),
             *(_num(row[f"time_{s}"], ".3f") for s in STEPS), *counts,
+            _num(row["peak_iterate_nodes"], ","), _num(row["peak_live_nodes"], ",.0f"),
             _num(row["peak_rss_mb"], ".0f"), _num(row["min_distance"], "g"), reached]
 
 
@@ -87,7 +89,9 @@ def markdown(data: dict[str, Any], title: str) -> str:
         "cells.  Medians over the runs: times in seconds "
         "(`result.times`) over the runs that finished (ok or unrealisable), counts and "
         "simulation over the ok runs.  Size: allowed (state, input) pairs of the "
-        f"controller; domain: its states; {sim}.", "",
+        "controller; domain: its states; BDD nodes: the controller's; largest iterate: "
+        "the largest fixpoint iterate (for a run stopped at a cap, the last reported); "
+        f"peak live nodes: the most the BDD manager held at once; {sim}.", "",
         "| " + " | ".join(HEAD) + " |", "|" + "---|" * len(HEAD),
     ]
     lines += ["| " + " | ".join(_cells(row)) + " |" for row in data["medians"]]

@@ -32,12 +32,14 @@ def emit(message: dict[str, Any]) -> None:
 
 
 class Tracker:
-    """The step the run is in, sent to the parent as it changes (iterations throttled)."""
+    """The step the run is in, sent to the parent as it changes (iterations throttled),
+    and the largest fixpoint iterate so far (``peak``, BDD nodes)."""
 
     def __init__(self) -> None:
         self.step: str | None = None
         self.agent: str | None = None
         self.sent = 0.0
+        self.peak = 0
 
     def enter(self, step: str, agent: str | None = None) -> None:
         self.step, self.agent = step, agent
@@ -48,11 +50,13 @@ class Tracker:
         if (step, agent) != (self.step, self.agent):
             self.enter(step, agent)
             return
+        self.peak = max(self.peak, event.nodes)
         now = time.monotonic()
         if now - self.sent >= EVENT_INTERVAL:
             self.sent = now
             emit({"event": {"step": step, "agent": agent, "phase": event.phase,
-                            "iteration": event.iteration, "nodes": event.nodes}})
+                            "iteration": event.iteration, "nodes": event.nodes,
+                            "peak": self.peak}})
 
 
 def peak_rss_mb() -> float:
@@ -106,6 +110,8 @@ def execute(task: dict[str, Any], tracker: Tracker, memory: int | None = None
             return {**out, "status": "error", "step": tracker.step,
                     "message": str(spec_error(shown, problem, e))}
     out.update({f"time_{k}": result.times[k] for k in (*STEPS, "total")})
+    out.update(peak_iterate_nodes=tracker.peak or None,
+               peak_live_nodes=result.ctx.peak_live_nodes())
     if result.out_of_memory:
         return {**out, "status": "out-of-memory", "step": result.failed_step,
                 "message": result.message}

@@ -112,6 +112,15 @@ class Context:
             warnings.simplefilter("ignore")
             return int(self.bdd.statistics()["mem"])
 
+    def peak_live_nodes(self) -> int | None:
+        """The most nodes the CUDD manager has held alive at once (None for dd.autoref):
+        the size of the largest working set of BDDs so far."""
+        if self.backend_name != "dd.cudd":
+            return None
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return int(self.bdd.statistics()["peak_live_nodes"])
+
     def out_of_memory(self) -> bool:
         """Whether the manager has reached its ``max_memory`` cap (after a failed
         operation: CUDD reports the failure as a NULL result)."""
