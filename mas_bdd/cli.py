@@ -323,7 +323,7 @@ def _eta(text: str) -> float:
 def _eta_option(p: argparse.ArgumentParser) -> None:
     p.add_argument("--eta", type=_eta, default=None,
                    help="cell width of every grid dimension of every agent, instead of the "
-                   "spec's eta (the grid bounds must be whole multiples of it)")
+                   "spec's eta ((upper - lower) / E must be a whole number)")
 
 
 def _gib(text: str) -> int:

@@ -144,6 +144,12 @@ def test_eta_sweep(tmp_path):
     assert 10 * coarse["domain"] < fine["domain"] < 16 * coarse["domain"]
     assert data["config"]["etas"] == [0.5, 1.0]
     assert "--etas 1 0.5" in data["config"]["command"]
+    md = (tmp_path / "e.md").read_text()
+    rows = [[c.strip() for c in line.strip("|").split("|")] for line in md.splitlines()
+            if line.startswith("| paper-2-agents |")]
+    assert [r[4] for r in rows] == ["0.5", "1"]  # the η column
+    assert [int(r[16].replace(",", "")) for r in rows] == [  # largest iterate
+        r["peak_iterate_nodes"] for r in data["runs"]]
 
 
 def test_layout_and_reordering_keep_the_controller(sequential, tmp_path):
@@ -156,7 +162,10 @@ def test_layout_and_reordering_keep_the_controller(sequential, tmp_path):
         for r in data["runs"]:
             same = ref[(r["gamma"], r["method"])]
             assert (r["status"], r["size"], r["domain"]) == ("ok", same["size"], same["domain"])
+            assert r["bdd_nodes"] != same["bdd_nodes"]  # the runs did use another order
         assert extra[0] in data["config"]["command"]
+        assert (data["config"]["layout"], data["config"]["reordering"]) == (
+            ("interleaved", False) if extra[0] == "--layout" else ("agents", True))
 
 
 @pytest.mark.parametrize(("argv", "words"), [
@@ -170,8 +179,8 @@ def test_layout_and_reordering_keep_the_controller(sequential, tmp_path):
     ([str(PAPER2), "--gammas", "x"], "open interval (0, 1)"),
     ([str(PAPER2), "--runs", "0"], "--runs"),
     ([str(PAPER2), "--etas", "0"], "--etas: expected a positive cell width"),
-    ([str(PAPER2), "--etas", "0.3"], "η = 0.3 does not fit"),
-    (["--family", "ring-swap", "--agents", "2", "--etas", "0.7"], "η = 0.7 does not fit"),
+    ([str(PAPER2), "--etas", "0.3"], "the eta override 0.3 does not fit the grid of agents[0]"),
+    (["--family", "ring-swap", "--agents", "2", "--etas", "0.7"], "--etas 0.7: ring-swap"),
     ([str(PAPER2), "--layout", "random"], "invalid choice: 'random'"),
     ([str(PAPER2), "--timeout", "0"], "--timeout: expected a positive number"),
     ([str(PAPER2), "--timeout", "-3"], "--timeout"),
@@ -222,7 +231,11 @@ def test_medians_over_runs():
             _record(run=2, time_total=1.0, size=10, peak_rss_mb=70.0),
             _record(run=3, status="timeout", step="global"),
             _record(method="monolithic", status="unrealisable", step="global", time_total=2.0)]
+    runs[0].update(peak_iterate_nodes=40, peak_live_nodes=900)
+    runs[1].update(peak_iterate_nodes=60, peak_live_nodes=700)
+    runs[2].update(peak_iterate_nodes=80)  # stopped at the cap: its iterate still counts
     first, second = medians(runs)
+    assert (first["peak_iterate_nodes"], first["peak_live_nodes"]) == (60, 800)
     assert (first["runs"], first["status"], first["step"]) == (3, "2 ok, 1 timeout", None)
     assert (first["time_total"], first["size"], first["peak_rss_mb"]) == (2.0, 10, 60.0)
     assert not first["counts_vary"]

@@ -135,16 +135,24 @@ def test_eta_layout_and_reorder_options(capsys, tmp_path):
         rc, _, err = run(capsys, "run", SPECS / "paper-2-agents.toml", "--quiet", "--out", out,
                          *args)
         assert rc == 0, err
-        return json.loads((out / "summary.json").read_text())["controller"]
+        return json.loads((out / "summary.json").read_text())
 
     ref = summary()
-    for args in (("--layout", "interleaved"), ("--reorder",)):
+    assert (ref["layout"], ref["reordering"]) == ("agents", False)
+    assert ref["eta"] == {"a1": [1.0, 1.0], "a2": [1.0, 1.0]}
+    for args, key, value in ((("--layout", "interleaved"), "layout", "interleaved"),
+                             (("--reorder",), "reordering", True)):
         got = summary(*args)
-        assert (got["size"], got["domain"]) == (ref["size"], ref["domain"])
-    assert summary("--eta", "0.5")["domain"] > 10 * ref["domain"]
+        assert got[key] == value
+        assert got["controller"]["bdd_nodes"] != ref["controller"]["bdd_nodes"]  # other order
+        assert [got["controller"][k] for k in ("size", "domain")] == [
+            ref["controller"][k] for k in ("size", "domain")]  # the same controller
+    fine = summary("--eta", "0.5")
+    assert fine["eta"] == {"a1": [0.5, 0.5], "a2": [0.5, 0.5]}
+    assert fine["controller"]["domain"] > 10 * ref["controller"]["domain"]
     rc, out, err = run(capsys, "run", SPECS / "paper-2-agents.toml", "--eta", "0.3")
     assert rc == 2 and out == ""
-    assert "with the eta override 0.3 the grid of agents[0] does not fit" in one_paragraph(err)
+    assert "the eta override 0.3 does not fit the grid of agents[0]" in one_paragraph(err)
     rc, _, err = run(capsys, "run", SPECS / "paper-2-agents.toml", "--eta", "-1")
     assert rc == 2 and "argument --eta" in one_paragraph(err)
 

@@ -116,6 +116,27 @@ def test_periodic_heading(tmp_path):
     assert omni.grid.cell_of(np.array([5.0, 5.0, np.pi + 0.1]))[2] == 0
 
 
+def test_eta_override_keeps_the_period_of_the_spec(tmp_path):
+    """``periodic = true`` is the span of the spec's own cells: an override whose cells
+    divide the bounds but not that span is refused, not wrapped at a wrong period."""
+    text = (SPECS / "heterogeneous-2-agents.toml").read_text()
+    eighth = repr(np.pi / 8)
+    plane = ('lower = [0, 0, -2.748893571891069]\n'
+             f'upper = [{np.pi!r}, {np.pi!r}, 2.748893571891069]\n'
+             f'eta = [{eighth}, {eighth}, 0.7853981633974483]')
+    for old, new in (EIGHT, HEADING):
+        text = text.replace(old, new)
+    text = text.replace(EIGHT[1], plane).replace("upper = [10, 10]\neta = [1, 1]",
+                                                 f"upper = [{np.pi!r}, {np.pi!r}]\n"
+                                                 f"eta = [{eighth}, {eighth}]")
+    path = tmp_path / "spec.toml"
+    path.write_text(text)
+    assert load_spec(path).agents[1].grid.periodic[2] == pytest.approx(2 * np.pi, abs=0)
+    with pytest.raises(SpecError, match=r"the eta override 0.392699 does not fit the grid "
+                       r"of agents\[1\]: .*period"):
+        load_spec(path, eta=np.pi / 8)
+
+
 @pytest.mark.parametrize(("value", "field", "words"), [
     ("[false, true]", "agents[1].periodic", "a list of 3 entries"),
     ("[false, false, -1]", "agents[1].periodic[2]", "must be positive"),

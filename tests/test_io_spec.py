@@ -65,8 +65,8 @@ def test_eta_override_sets_every_grid(tmp_path):
     for a in p.agents:
         assert a.grid.eta == (0.5, 0.5) and a.grid.shape == (21, 21)
         assert (a.grid.lower, a.grid.upper) == ((0.0, 0.0), (10.0, 10.0))
-    with pytest.raises(SpecError, match=r"with the eta override 0.3 the grid of agents\[0\] "
-                       r"does not fit: .*not a whole number of cells"):
+    with pytest.raises(SpecError, match=r"the eta override 0.3 does not fit the grid of "
+                       r"agents\[0\]: .*not a whole number of cells"):
         load_spec(path, eta=0.3)
     for bad in (0, -1.0, float("nan"), True, "1"):
         with pytest.raises(ValueError, match="the eta override must be a positive number"):

@@ -57,7 +57,7 @@ def add_bench_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
     from mas_bdd.io.families import FAMILIES
 
     p = subparsers.add_parser(
-        "bench", help="benchmark sweep: specs × methods × γ × runs, in fresh processes",
+        "bench", help="benchmark sweep: specs × methods × η × γ × runs, in fresh processes",
         description=__doc__.split("\n\n")[0].replace("``", ""))
     p.add_argument("specs", nargs="*", metavar="SPEC", help="spec files")
     p.add_argument("--family", default=None,

@@ -132,7 +132,7 @@ def _etas(inputs: Sequence[Input], etas: Sequence[float] | None) -> list[float |
                     load_spec(path, eta=e)
                 except SpecError as err:
                     shown = inp.path or f"{inp.source} ({inp.name})"
-                    raise BenchError(f"η = {e:g} does not fit {shown}: {err.message}") from None
+                    raise BenchError(f"--etas {e:g}: {shown}: {err.message}") from None
     return grid
 
 

@@ -5,8 +5,9 @@ the spec's own cells —, agents, run),
 how the run ended (status: ok, unrealisable, timeout, out-of-memory, error; the step it
 ended in and a message), the seconds of every step and in total, the controller's size
 (allowed state-input pairs), domain (states) and BDD nodes, the largest fixpoint iterate
-(BDD nodes, also for a run stopped at a cap: as last reported) and the most nodes the
-BDD manager held alive at once (finished runs), peak resident memory, the
+(BDD nodes, also for a run stopped at a cap: as last reported) and the peak of the BDD
+manager's live nodes (finished runs; as CUDD counts it, at garbage collections), peak
+resident memory, the
 child's wall time, and with simulation the closest pairwise distance and whether every
 agent reached its target.
 """
@@ -25,10 +26,11 @@ TIME_FIELDS = tuple(f"time_{s}" for s in (*STEPS, "total"))
 FIELDS = (*POINT, "run", "status", "step", "message", *TIME_FIELDS, "time_simulate", "size",
           "domain", "bdd_nodes", "peak_iterate_nodes", "peak_live_nodes", "min_distance",
           "all_reached", "peak_rss_mb", "elapsed")
-MEASURED = frozenset({*TIME_FIELDS, "time_simulate", "peak_live_nodes", "peak_rss_mb",
-                      "elapsed"})
-"""Fields that vary from one run of a point to the next (and between executors; the
-manager's live nodes depend on when Python frees BDDs)."""
+MEASURED = frozenset({*TIME_FIELDS, "time_simulate", "peak_iterate_nodes", "peak_live_nodes",
+                      "peak_rss_mb", "elapsed"})
+"""Fields that vary from one run of a point to the next (and between executors): the
+largest iterate of a run stopped at a cap depends on when it was stopped, the manager's
+live nodes on when Python frees BDDs."""
 COUNTS = ("size", "domain", "bdd_nodes")
 FINISHED = ("ok", "unrealisable")  # runs whose times are the whole synthesis
 

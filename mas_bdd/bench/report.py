@@ -91,7 +91,7 @@ def markdown(data: dict[str, Any], title: str) -> str:
         "simulation over the ok runs.  Size: allowed (state, input) pairs of the "
         "controller; domain: its states; BDD nodes: the controller's; largest iterate: "
         "the largest fixpoint iterate (for a run stopped at a cap, the last reported); "
-        f"peak live nodes: the most the BDD manager held at once; {sim}.", "",
+        f"peak live nodes: the BDD manager's peak (as CUDD samples it); {sim}.", "",
         "| " + " | ".join(HEAD) + " |", "|" + "---|" * len(HEAD),
     ]
     lines += ["| " + " | ".join(_cells(row)) + " |" for row in data["medians"]]

@@ -43,14 +43,14 @@ class Tracker:
 
     def enter(self, step: str, agent: str | None = None) -> None:
         self.step, self.agent = step, agent
-        emit({"event": {"step": step, "agent": agent}})
+        emit({"event": {"step": step, "agent": agent, "peak": self.peak}})
 
     def __call__(self, event: ProgressEvent) -> None:
         step, agent = event.step, event.agent
+        self.peak = max(self.peak, event.nodes)
         if (step, agent) != (self.step, self.agent):
             self.enter(step, agent)
             return
-        self.peak = max(self.peak, event.nodes)
         now = time.monotonic()
         if now - self.sent >= EVENT_INTERVAL:
             self.sent = now
@@ -108,6 +108,7 @@ def execute(task: dict[str, Any], tracker: Tracker, memory: int | None = None
         except ProblemError as e:
             shown = task["path"] or f"{task['source']} --agents {task['agents']}"
             return {**out, "status": "error", "step": tracker.step,
+                    "peak_iterate_nodes": tracker.peak or None,
                     "message": str(spec_error(shown, problem, e))}
     out.update({f"time_{k}": result.times[k] for k in (*STEPS, "total")})
     out.update(peak_iterate_nodes=tracker.peak or None,
@@ -149,7 +150,7 @@ def main() -> None:
             raise
         status = ("out-of-memory" if _out_of_memory(e, bool(payload.get("memory_bytes")))
                   else "error")
-        out = {"status": status, "step": tracker.step,
+        out = {"status": status, "step": tracker.step, "peak_iterate_nodes": tracker.peak or None,
                "message": f"{type(e).__name__}: {e}".strip().splitlines()[0][:500]}
     out["peak_rss_mb"] = peak_rss_mb()
     emit({"result": out})

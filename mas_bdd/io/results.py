@@ -19,6 +19,9 @@ def summary(result: Result, sim: Simulation | None, spec: str) -> dict[str, Any]
         "agents": [a.name for a in result.problem.agents],
         "realizable": result.realizable,
         "gamma": result.problem.gamma,
+        "eta": {a.name: list(a.grid.eta) for a in result.problem.agents},
+        "layout": result.layout.value,
+        "reordering": result.ctx.reordering,
         "times": {**{s: round(result.times[s], 6) for s in STEPS},
                   "total": round(result.times["total"], 6)},
         "controller": None if c is None else {

@@ -212,7 +212,8 @@ def _import(r: _Reader, name: Any, field: str, base: Path) -> Callable[..., Any]
 
 
 def _agent(r: _Reader, raw: Any, k: int, arena: Mapping[str, Any],
-           regions: dict[str, tuple[tuple[float, float], ...]]) -> Agent:
+           regions: dict[str, tuple[tuple[float, float], ...]],
+           eta_override: float | None = None) -> Agent:
     field = f"agents[{k}]"
     t = r.table(raw, field, AGENT)
     merged = {**arena, **t}
@@ -243,11 +244,17 @@ def _agent(r: _Reader, raw: Any, k: int, arena: Mapping[str, Any],
     else:
         raise r.fail(where("eta"), f"expected a positive number or a list of {dim} positive "
                      f"numbers, got {_show(raw_eta)}")
+    # ``periodic = true`` is the span of the spec's own cells, which the override must fit
     periodic = _periodic(r, merged.get("periodic"), where("periodic"), lower, upper, eta)
+    if eta_override is not None:
+        eta = (eta_override,) * dim
     try:
         grid = Grid(lower, upper, eta, periodic)
     except ValueError as e:
         key = "upper" if "below" in str(e) else "periodic" if "period" in str(e) else "eta"
+        if eta_override is not None and key != "upper":
+            raise r.fail("", f"the eta override {eta_override:g} does not fit the grid of "
+                         f"{field}: {e}") from None
         raise r.fail(where(key), str(e)) from None
     pos = merged.get("position_dims", list(range(min(dim, 2))))
     if (not isinstance(pos, list) or not pos
@@ -469,8 +476,6 @@ def load_spec(path: str | Path, gamma: float | None = None,
     if "description" in raw:
         r.text(raw["description"], "description")
     arena = r.table(raw.get("arena", {}), "arena", ARENA)
-    if eta is not None:
-        arena = {**arena, "eta": eta}
     regions = _regions(r, raw.get("regions", {}))
     agents_raw = raw.get("agents")
     if not isinstance(agents_raw, list) or not agents_raw:
@@ -479,15 +484,7 @@ def load_spec(path: str | Path, gamma: float | None = None,
     agents = []
     seen: dict[str, int] = {}
     for k, a in enumerate(agents_raw):
-        if eta is not None and isinstance(a, dict):
-            a = {key: v for key, v in a.items() if key != "eta"}
-        try:
-            agent = _agent(r, a, k, arena, regions)
-        except SpecError as e:
-            if eta is None or not e.field.endswith((".eta", ".periodic")):
-                raise
-            raise SpecError(path, "", f"with the eta override {eta:g} the grid of "
-                            f"agents[{k}] does not fit: {e.message}") from None
+        agent = _agent(r, a, k, arena, regions, eta)
         if agent.name in seen:
             raise r.fail(f"agents[{k}].name", f"{agent.name!r} is already the name of "
                          f"agents[{seen[agent.name]}]; agent names must be distinct")

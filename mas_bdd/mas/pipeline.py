@@ -61,6 +61,7 @@ class Result:
     memory: Memory | None = None  # the controller's memory besides the automata states
     out_of_memory: bool = False  # the run stopped at ``failed_step`` at the memory cap
     context: Context | None = None
+    layout: Layout = Layout.AGENTS  # the BDD variable order of the run
 
     @property
     def ctx(self) -> Context:
@@ -138,7 +139,7 @@ def synthesize(problem: Problem, method: Method | str = Method.PROPOSED,
     times["total"] = time.perf_counter() - start
     return Result(problem, method, False, None, [], {}, times, step,
                   f"out of memory at step '{step}'{held}{cap}", out_of_memory=True,
-                  context=ctx)
+                  context=ctx, layout=layout)
 
 
 def _synthesize(problem: Problem, method: Method, local: ControllerKind, ctx: Context,
@@ -158,7 +159,8 @@ def _synthesize(problem: Problem, method: Method, local: ControllerKind, ctx: Co
         times = dict(clock.times)
         times["total"] = time.perf_counter() - start
         return Result(problem, method, controller is not None, controller, products, initial,
-                      times, failed, message, avoided, game, memory)
+                      times, failed, message, avoided, game, memory, context=ctx,
+                      layout=layout)
 
     constraints = [p.model.admissible for p in products]
     if method is Method.PROPOSED:

@@ -113,8 +113,9 @@ class Context:
             return int(self.bdd.statistics()["mem"])
 
     def peak_live_nodes(self) -> int | None:
-        """The most nodes the CUDD manager has held alive at once (None for dd.autoref):
-        the size of the largest working set of BDDs so far."""
+        """The peak of the CUDD manager's live nodes so far (None for dd.autoref): the
+        size of the largest working set of BDDs, as CUDD samples it (at garbage
+        collections and when asked)."""
         if self.backend_name != "dd.cudd":
             return None
         with warnings.catch_warnings():
