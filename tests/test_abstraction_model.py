@@ -416,7 +416,7 @@ def test_quantiser_snapping_is_sound_under_contraction():
 
 # ------------------------------------------------------------------------ block-wise build
 def declare(ctx: Context, grid: Grid, ninputs: int, inputs_first: bool):
-    """The agent's variables with the input above (as in the interleaved layout) or below
+    """The agent's variables with the input above (as in an interleaved layout) or below
     the state (as in :func:`declare_agent`)."""
     if not inputs_first:
         return declare_agent(ctx, "a", grid, ninputs)

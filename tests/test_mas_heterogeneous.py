@@ -36,3 +36,18 @@ def test_mecanum_and_omnidirectional_cross_the_arena(method):
                     assert not r.contains(sim.states[:, k]).any(), (agent.name, r.name)
             target = next(r for r in agent.regions if r.name.startswith("t"))
             assert target.contains(sim.states[:, k]).any()
+
+
+def test_interleaved_layout_with_a_heading_gives_the_same_controller():
+    """The interleaved order with a state dimension that is no position (the heading,
+    declared after the position blocks, the inputs between them) is another order of the
+    same BDDs: the controller relations are equal."""
+    problem = load_spec(SPECS / "heterogeneous-2-agents.toml")
+    agents = synthesize(problem, "monolithic")
+    inter = synthesize(problem, "monolithic", layout="interleaved")
+    assert agents.realizable and inter.realizable
+    levels = [inter.ctx.bdd.level_of_var(b) for b in ("mecanum.x0#0", "mecanum.u#0",
+                                                      "mecanum.x1#0", "omni.x2#0")]
+    assert levels == sorted(levels)  # x block, inputs, y block, heading
+    moved = inter.ctx.bdd.copy(inter.controller.relation, agents.ctx.bdd)
+    assert moved == agents.controller.relation

@@ -73,9 +73,14 @@ class Layout(Enum):
 
     AGENTS: one block per agent (automaton state, state dimensions with their post copies
     interleaved, inputs); predecessors of joint sets then branch on one agent's inputs at
-    a time.  INTERLEAVED: all inputs, all automaton states, then the position
-    coordinates of all agents interleaved bit by bit, which keeps distance comparators
-    linear in the bit width but makes joint-input predecessors larger.
+    a time.  INTERLEAVED: all automaton states, then the position coordinates of all
+    agents interleaved bit by bit, one block per position dimension, which keeps distance
+    comparators linear in the bit width but makes joint-input predecessors larger.  All
+    inputs sit between the first half of the position blocks and the rest (on top for
+    one position dimension): a predecessor's shifts are then open only for the
+    coordinates above them — in the plane, the x shifts take 5 values per agent where
+    the inputs take 8 — which halves its BDDs against inputs on top, while inputs below
+    every position would multiply them.
     """
 
     AGENTS = "agents"
@@ -96,12 +101,20 @@ def _declare(
             (u,) = ctx.declare_block([(f"{a.name}.u", len(a.inputs))], primed=False, reuse=True)
             out.append((x, u, q))
         return out
-    inputs = ctx.declare_block([(f"{a.name}.u", len(a.inputs)) for a in agents], primed=False,
-                               reuse=True)
+
+    def declare_inputs() -> list[IntVar]:
+        return ctx.declare_block([(f"{a.name}.u", len(a.inputs)) for a in agents],
+                                 primed=False, reuse=True)
+
+    dims = max(len(a.position_dims) for a in agents)
+    split = dims // 2  # inputs after this many position dimensions
+    inputs = declare_inputs() if split == 0 else []
     qs = ctx.declare_block([(f"{a.name}.q", aut.num_states)
                             for a, aut in zip(agents, automata, strict=True)], reuse=True)
     xs: list[dict[int, IntVar]] = [{} for _ in agents]
-    for k in range(max(len(a.position_dims) for a in agents)):
+    for k in range(dims):
+        if k == split and split > 0:
+            inputs = declare_inputs()
         specs = [(i, a.position_dims[k]) for i, a in enumerate(agents) if k < len(a.position_dims)]
         made = ctx.declare_block([(f"{agents[i].name}.x{d}", agents[i].grid.shape[d])
                                   for i, d in specs], reuse=True)
