@@ -70,6 +70,10 @@ def test_size_grows_with_gamma(sequential):
     sizes = [r["size"] for r in data["runs"] if r["method"] == "proposed"]
     assert len(sizes) == len(GAMMAS)
     assert sizes == sorted(sizes), sizes
+    pruned = [r["safety_size"] for r in data["runs"] if r["method"] == "proposed"]
+    admissible = {r["safety_size"] for r in data["runs"] if r["method"] == "monolithic"}
+    assert pruned == sorted(pruned) and pruned[0] < pruned[-1], pruned  # Ĉ_S(γ) grows
+    assert len(admissible) == 1 and pruned[-1] <= admissible.pop()  # pruning only removes
 
 
 def test_files_agree(sequential):
@@ -148,7 +152,7 @@ def test_eta_sweep(tmp_path):
     rows = [[c.strip() for c in line.strip("|").split("|")] for line in md.splitlines()
             if line.startswith("| paper-2-agents |")]
     assert [r[4] for r in rows] == ["0.5", "1"]  # the η column
-    assert [int(r[16].replace(",", "")) for r in rows] == [  # largest iterate
+    assert [int(r[17].replace(",", "")) for r in rows] == [  # largest iterate
         r["peak_iterate_nodes"] for r in data["runs"]]
 
 

@@ -1,8 +1,9 @@
 """A sweep's plots (matplotlib, the ``plot`` extra), from the medians.
 
 When γ varies: γ against controller size and γ against synthesis time, one panel per
-problem (and cell width η), one line per method (the paper's Fig. 1; an unrealisable
-point is a cross on the time panel).  When the number of agents varies (a family):
+problem (and cell width η), one line per method and a dashed one for the proposed
+method's pruned Ĉ_S (the paper's Fig. 1; an unrealisable point is a cross on the time
+panel).  When the number of agents varies (a family):
 synthesis time against agents on a log scale, one line per method (and γ, η), runs that
 did not finish as crosses at the time cap.
 """
@@ -55,6 +56,11 @@ def _gamma_plots(prefix: Path, rows: list[dict[str, Any]]) -> list[Path]:
                 if not xy:
                     continue
                 (line,) = ax.plot(*zip(*xy, strict=True), "o-", label=method, markersize=4)
+                pruned = [(r["gamma"], r["safety_size"]) for r in pts
+                          if r["safety_size"] is not None]
+                if what == "size" and method == "proposed" and pruned:
+                    ax.plot(*zip(*pruned, strict=True), "s--", color=line.get_color(),
+                            markersize=3, label="proposed Ĉ_S (pruned by the barriers)")
                 lost = [(r["gamma"], r["time_total"]) for r in pts
                         if r["size"] is None and r["time_total"] is not None]
                 if what == "time" and lost:

@@ -4,7 +4,9 @@ A record is flat (one CSV row): the point (spec, source, method, gamma, eta — 
 the spec's own cells —, agents, run),
 how the run ended (status: ok, unrealisable, timeout, out-of-memory, error; the step it
 ended in and a message), the seconds of every step and in total, the controller's size
-(allowed state-input pairs), domain (states) and BDD nodes, the largest fixpoint iterate
+(allowed state-input pairs), domain (states) and BDD nodes, the size of Ĉ_S (the
+composed system's allowed inputs: pruned by the barriers for the proposed method,
+admissible for the monolithic one), the largest fixpoint iterate
 (BDD nodes, also for a run stopped at a cap: as last reported) and the peak of the BDD
 manager's live nodes (finished runs; as CUDD counts it, at garbage collections), peak
 resident memory, the
@@ -24,14 +26,14 @@ STATUSES = ("ok", "unrealisable", "timeout", "out-of-memory", "error")
 POINT = ("spec", "source", "method", "gamma", "eta", "agents")
 TIME_FIELDS = tuple(f"time_{s}" for s in (*STEPS, "total"))
 FIELDS = (*POINT, "run", "status", "step", "message", *TIME_FIELDS, "time_simulate", "size",
-          "domain", "bdd_nodes", "peak_iterate_nodes", "peak_live_nodes", "min_distance",
-          "all_reached", "peak_rss_mb", "elapsed")
+          "domain", "bdd_nodes", "safety_size", "peak_iterate_nodes", "peak_live_nodes",
+          "min_distance", "all_reached", "peak_rss_mb", "elapsed")
 MEASURED = frozenset({*TIME_FIELDS, "time_simulate", "peak_iterate_nodes", "peak_live_nodes",
                       "peak_rss_mb", "elapsed"})
 """Fields that vary from one run of a point to the next (and between executors): the
 largest iterate of a run stopped at a cap depends on when it was stopped, the manager's
 live nodes on when Python frees BDDs."""
-COUNTS = ("size", "domain", "bdd_nodes")
+COUNTS = ("size", "domain", "bdd_nodes", "safety_size")
 FINISHED = ("ok", "unrealisable")  # runs whose times are the whole synthesis
 
 

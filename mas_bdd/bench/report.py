@@ -51,13 +51,13 @@ def _status(row: dict[str, Any]) -> str:
 
 
 HEAD = ("spec", "agents", "method", "γ", "η", "runs", "status", "total (s)", *STEPS, "size",
-        "domain", "BDD nodes", "largest iterate", "peak live nodes", "peak RSS (MiB)",
+        "domain", "BDD nodes", "Ĉ_S size", "largest iterate", "peak live nodes", "peak RSS (MiB)",
         "min dist", "all reached")
 
 
 def _cells(row: dict[str, Any]) -> list[str]:
     reached = {None: "–", True: "yes", False: "no"}[row["all_reached"]]
-    counts = [_num(row[k], ",") for k in ("size", "domain", "bdd_nodes")]
+    counts = [_num(row[k], ",") for k in ("size", "domain", "bdd_nodes", "safety_size")]
     if row["counts_vary"]:
         counts[0] += " (varies)"
     eta = "spec" if row["eta"] is None else f"{row['eta']:g}"
@@ -89,7 +89,9 @@ def markdown(data: dict[str, Any], title: str) -> str:
         "cells.  Medians over the runs: times in seconds "
         "(`result.times`) over the runs that finished (ok or unrealisable), counts and "
         "simulation over the ok runs.  Size: allowed (state, input) pairs of the "
-        "controller; domain: its states; BDD nodes: the controller's; largest iterate: "
+        "controller; domain: its states; BDD nodes: the controller's; Ĉ_S size: allowed "
+        "pairs of the composed system (pruned by the barriers for the proposed method, "
+        "admissible for the monolithic one); largest iterate: "
         "the largest fixpoint iterate (for a run stopped at a cap, the last reported); "
         f"peak live nodes: the BDD manager's peak (as CUDD samples it); {sim}.", "",
         "| " + " | ".join(HEAD) + " |", "|" + "---|" * len(HEAD),

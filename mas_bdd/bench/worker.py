@@ -121,7 +121,8 @@ def execute(task: dict[str, Any], tracker: Tracker, memory: int | None = None
                 "message": result.message}
     tracker.enter("measure")
     c = result.controller
-    out.update(size=c.size(), domain=c.domain_size(), bdd_nodes=c.bdd_nodes)
+    out.update(size=c.size(), domain=c.domain_size(), bdd_nodes=c.bdd_nodes,
+               safety_size=result.safety_controller().size())
     if task["simulate"]:
         tracker.enter("simulate")
         t = time.perf_counter()
