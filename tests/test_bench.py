@@ -14,7 +14,7 @@ import pytest
 
 from mas_bdd.bench import plots
 from mas_bdd.bench.records import FIELDS, MEASURED, comparable, medians
-from mas_bdd.bench.report import csv_cell
+from mas_bdd.bench.report import csv_cell, handled
 from mas_bdd.cli import main
 from mas_bdd.mas import STEPS
 
@@ -246,6 +246,23 @@ def test_medians_over_runs():
     assert (second["status"], second["step"], second["time_total"], second["size"]) == (
         "unrealisable", "global", 2.0, None)
     assert comparable(runs[0]).keys() == set(FIELDS) - MEASURED
+
+
+def test_agents_handled_within_the_caps():
+    """Per family and method the most agents whose runs all finished; none when no count
+    finished; a spec file (one count) gets no line."""
+    runs = [_record(source="ring-swap", agents=n, method=m, status=st)
+            for n, m, st in ((2, "proposed", "ok"), (3, "proposed", "timeout"),
+                             (2, "monolithic", "ok"), (3, "monolithic", "unrealisable"),
+                             (4, "monolithic", "out-of-memory"))]
+    runs += [_record(source="ring-swap", agents=4, method="proposed", status=st, run=k)
+             for k, st in enumerate(("ok", "timeout"), 1)]  # not every run finished
+    runs += [_record(source="other", agents=n, method="proposed", status="timeout")
+             for n in (2, 3)]
+    runs.append(_record(source="one.toml", agents=2))
+    assert handled(medians(runs)) == {("ring-swap", "proposed"): 2,
+                                      ("ring-swap", "monolithic"): 3,
+                                      ("other", "proposed"): None}
 
 
 def test_plots_of_gamma_and_agents(tmp_path):

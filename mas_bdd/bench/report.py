@@ -10,7 +10,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from mas_bdd.bench.records import FIELDS
+from mas_bdd.bench.records import FIELDS, FINISHED
 from mas_bdd.mas import STEPS
 
 
@@ -68,6 +68,22 @@ def _cells(row: dict[str, Any]) -> list[str]:
             _num(row["peak_rss_mb"], ".0f"), _num(row["min_distance"], "g"), reached]
 
 
+def handled(rows: list[dict[str, Any]]) -> dict[tuple[str, str], int | None]:
+    """Per family and method, the most agents whose runs all finished (ok or
+    unrealisable) within the caps, for families swept over several agent counts."""
+    out: dict[tuple[str, str], int | None] = {}
+    counts: dict[tuple[str, str], set[int]] = {}
+    for r in rows:
+        counts.setdefault((r["source"], r["method"]), set()).add(r["agents"])
+    for key, seen in counts.items():
+        if len(seen) < 2:
+            continue
+        done = [r["agents"] for r in rows if (r["source"], r["method"]) == key
+                and r["status"] in FINISHED]
+        out[key] = max(done, default=None)
+    return out
+
+
 def markdown(data: dict[str, Any], title: str) -> str:
     cfg, mach = data["config"], data["machine"]
     memory = f", memory cap {cfg['memory_gb']:g} GiB" if cfg["memory_gb"] else ""
@@ -97,6 +113,11 @@ def markdown(data: dict[str, Any], title: str) -> str:
         "| " + " | ".join(HEAD) + " |", "|" + "---|" * len(HEAD),
     ]
     lines += ["| " + " | ".join(_cells(row)) + " |" for row in data["medians"]]
+    reach = handled(data["medians"])
+    if reach:
+        lines += ["", "Most agents finished within the caps (every run ok or unrealisable): "
+                  + "; ".join(f"{source}, {method}: {'none' if n is None else n}"
+                              for (source, method), n in reach.items()) + "."]
     lines += ["", "Machine: " + ", ".join([
         f"nproc {mach['nproc']}", f"CPU {mach['cpu'] or 'unknown'}", f"Python {mach['python']}",
         f"BDD backend {mach['dd_backend']} (dd {mach['dd']})",
