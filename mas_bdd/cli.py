@@ -310,14 +310,19 @@ def _gamma(text: str) -> float:
     return g
 
 
-def _eta(text: str) -> float:
+def _positive_number(text: str, number: str, name: str) -> float:
+    """A positive finite float; ``number`` and ``name`` word the two errors."""
     try:
-        e = float(text)
+        value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not 0 < e < float("inf"):
-        raise argparse.ArgumentTypeError(f"the cell width must be positive, got {text}")
-    return e
+        raise argparse.ArgumentTypeError(f"expected {number}, got {text!r}") from None
+    if not 0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"{name} must be positive, got {text}")
+    return value
+
+
+def _eta(text: str) -> float:
+    return _positive_number(text, "a number", "the cell width")
 
 
 def _eta_option(p: argparse.ArgumentParser) -> None:
@@ -328,13 +333,7 @@ def _eta_option(p: argparse.ArgumentParser) -> None:
 
 def _gib(text: str) -> int:
     """A memory cap in GiB (positive, finite), as bytes."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of GiB, got {text!r}") from None
-    if not 0 < value < float("inf"):
-        raise argparse.ArgumentTypeError(f"the memory cap must be positive, got {text}")
-    return int(value * 2**30)
+    return int(_positive_number(text, "a number of GiB", "the memory cap") * 2**30)
 
 
 def _count(text: str) -> int:
