@@ -71,17 +71,14 @@ def _cells(row: dict[str, Any]) -> list[str]:
 def handled(rows: list[dict[str, Any]]) -> dict[tuple[str, str], int | None]:
     """Per family and method, the most agents whose runs all finished (ok or
     unrealisable) within the caps, for families swept over several agent counts."""
-    out: dict[tuple[str, str], int | None] = {}
-    counts: dict[tuple[str, str], set[int]] = {}
+    seen: dict[tuple[str, str], set[int]] = {}
+    done: dict[tuple[str, str], int] = {}
     for r in rows:
-        counts.setdefault((r["source"], r["method"]), set()).add(r["agents"])
-    for key, seen in counts.items():
-        if len(seen) < 2:
-            continue
-        done = [r["agents"] for r in rows if (r["source"], r["method"]) == key
-                and r["status"] in FINISHED]
-        out[key] = max(done, default=None)
-    return out
+        key = (r["source"], r["method"])
+        seen.setdefault(key, set()).add(r["agents"])
+        if r["status"] in FINISHED:
+            done[key] = max(done.get(key, 0), r["agents"])
+    return {key: done.get(key) for key, counts in seen.items() if len(counts) > 1}
 
 
 def markdown(data: dict[str, Any], title: str) -> str:
