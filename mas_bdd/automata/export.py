@@ -70,70 +70,82 @@ def label_from_str(bdd: Any, text: str) -> Any:
     ValueError, naming the position, for text that is not such a label or that uses a name
     the manager does not declare.
     """
-    tokens: list[tuple[str, str, int]] = []
-    pos = 0
-    while True:
-        while pos < len(text) and text[pos].isspace():
-            pos += 1
-        if pos == len(text):
-            break
-        m = _LABEL_TOKEN.match(text, pos)
-        if m is None:
-            raise ValueError(f"label {text!r}: unexpected character at position {pos}")
-        kind = m.lastgroup or ""
-        value = m.group(kind)
-        if kind == "quoted":
-            value = re.sub(r"\\(.)", r"\1", value[1:-1])
-        tokens.append((kind, value, m.start(kind)))
-        pos = m.end()
-    tokens.append(("end", "", len(text)))
-    i = 0
+    return _LabelParser(bdd, text).parse()
 
-    def fail(message: str) -> Any:
-        raise ValueError(f"label {text!r}: {message} at position {tokens[i][2]}")
 
-    def expr() -> Any:
-        nonlocal i
-        u = term()
-        while tokens[i][:2] == ("op", "|"):
-            i += 1
-            u = u | term()
+class _LabelParser:
+    """Recursive descent over the tokens of one label.
+
+    A class rather than nested closures: closures that call each other form reference
+    cycles, and the garbage collector may then free the BDD manager before the nodes of
+    a failed parse's frames, which CUDD reports as nodes still referenced.
+    """
+
+    def __init__(self, bdd: Any, text: str) -> None:
+        self.bdd, self.text, self.i = bdd, text, 0
+        self.tokens: list[tuple[str, str, int]] = []
+        pos = 0
+        while True:
+            while pos < len(text) and text[pos].isspace():
+                pos += 1
+            if pos == len(text):
+                break
+            m = _LABEL_TOKEN.match(text, pos)
+            if m is None:
+                raise ValueError(f"label {text!r}: unexpected character at position {pos}")
+            kind = m.lastgroup or ""
+            value = m.group(kind)
+            if kind == "quoted":
+                value = re.sub(r"\\(.)", r"\1", value[1:-1])
+            self.tokens.append((kind, value, m.start(kind)))
+            pos = m.end()
+        self.tokens.append(("end", "", len(text)))
+
+    def parse(self) -> Any:
+        u = self.expr()
+        if self.tokens[self.i][0] != "end":
+            self.fail("unexpected text")
         return u
 
-    def term() -> Any:
-        nonlocal i
-        u = factor()
-        while tokens[i][:2] == ("op", "&"):
-            i += 1
-            u = u & factor()
+    def fail(self, message: str) -> Any:
+        raise ValueError(f"label {self.text!r}: {message} at position "
+                         f"{self.tokens[self.i][2]}")
+
+    def expr(self) -> Any:
+        u = self.term()
+        while self.tokens[self.i][:2] == ("op", "|"):
+            self.i += 1
+            u = u | self.term()
         return u
 
-    def factor() -> Any:
-        nonlocal i
-        kind, value, _ = tokens[i]
-        i += 1
+    def term(self) -> Any:
+        u = self.factor()
+        while self.tokens[self.i][:2] == ("op", "&"):
+            self.i += 1
+            u = u & self.factor()
+        return u
+
+    def factor(self) -> Any:
+        kind, value, _ = self.tokens[self.i]
+        self.i += 1
         if (kind, value) == ("op", "!"):
-            return ~factor()
+            return ~self.factor()
         if (kind, value) == ("op", "("):
-            u = expr()
-            if tokens[i][:2] != ("op", ")"):
-                fail("expected `)`")
-            i += 1
+            u = self.expr()
+            if self.tokens[self.i][:2] != ("op", ")"):
+                self.fail("expected `)`")
+            self.i += 1
             return u
+        bdd = self.bdd
         if kind == "name" and value in _KEYWORDS:
             return bdd.true if value == "true" else bdd.false
         if kind in ("name", "quoted"):
             if value not in bdd.vars:
-                i -= 1
-                fail(f"unknown atomic proposition {value!r}")
+                self.i -= 1
+                self.fail(f"unknown atomic proposition {value!r}")
             return bdd.var(value)
-        i -= 1
-        return fail("expected a name, `true`, `false`, `!` or `(`")
-
-    u = expr()
-    if tokens[i][0] != "end":
-        fail("unexpected text")
-    return u
+        self.i -= 1
+        return self.fail("expected a name, `true`, `false`, `!` or `(`")
 
 
 # ---------------------------------------------------------------------------------------
