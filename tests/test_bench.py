@@ -7,7 +7,11 @@ from __future__ import annotations
 
 import csv
 import json
+import os
+import signal
+import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -277,3 +281,33 @@ def test_plots_of_gamma_and_agents(tmp_path):
     assert sorted(p.name for p in written) == ["p-agents-time.png", "p-gamma-size.png",
                                                "p-gamma-time.png"]
     assert all(p.stat().st_size > 0 for p in written)
+
+
+ORPHAN = """
+import sys, time
+from concurrent.futures import ProcessPoolExecutor
+import multiprocessing, os
+from mas_bdd.bench.executors import exit_with_parent
+pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"),
+                           initializer=exit_with_parent, initargs=(os.getpid(), 0.1))
+pool.submit(time.sleep, 0).result()
+print(*pool._processes, flush=True)
+pool.submit(time.sleep, 60)
+time.sleep(60)
+"""
+
+
+def test_pool_workers_end_with_a_killed_parent():
+    parent = subprocess.Popen([sys.executable, "-c", ORPHAN], stdout=subprocess.PIPE,
+                              text=True)
+    (worker,) = map(int, parent.stdout.readline().split())
+    parent.send_signal(signal.SIGKILL)
+    parent.wait()
+    for _ in range(100):  # the worker polls every 0.1 s
+        try:
+            os.kill(worker, 0)
+        except ProcessLookupError:
+            return
+        time.sleep(0.1)
+    os.kill(worker, signal.SIGKILL)
+    pytest.fail("the pool worker outlived its killed parent by 10 s")

@@ -15,6 +15,8 @@ from __future__ import annotations
 import logging
 import multiprocessing
 import os
+import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import ExitStack, contextmanager
@@ -58,10 +60,25 @@ def _sequential() -> Run:
     return run
 
 
+def exit_with_parent(parent: int, period: float = 1.0) -> None:
+    """Pool initializer: end this worker once ``parent`` (the bench process) is gone.
+
+    A pool worker whose parent is killed would otherwise go on with the runs already
+    queued to it, for nobody; its own run's child then stops at its next event, on the
+    broken pipe.
+    """
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(period)
+        os._exit(1)
+    threading.Thread(target=watch, daemon=True).start()
+
+
 def _pool(stack: ExitStack, workers: int) -> Run:
     # spawn: the parent may hold threads (a progress bar), which fork does not copy well
     pool = stack.enter_context(ProcessPoolExecutor(
-        max_workers=workers, mp_context=multiprocessing.get_context("spawn")))
+        max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+        initializer=exit_with_parent, initargs=(os.getpid(),)))
 
     def finished(tasks: Sequence[Task], limits: Limits) -> Iterator[tuple[Task, Record]]:
         futures = {pool.submit(run_isolated, t, limits): t for t in tasks}
