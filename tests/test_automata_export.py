@@ -186,7 +186,7 @@ def test_networkx_graph():
     for q, out in enumerate(aut.edges):
         for i, (label, dst) in enumerate(out):
             data = g.edges[q, dst, i]
-            assert data["bdd"] == label
+            assert set(data) == {"label"}
             assert label_from_str(aut.bdd, data["label"]) == label
     assert g.edges[0, 1, 1]["label"] == "!a & !b"
 

@@ -238,8 +238,10 @@ def to_networkx(aut: Automaton) -> nx.MultiDiGraph:
     """A MultiDiGraph with one node per state and one edge per automaton edge.
 
     Node attributes: `initial` (bool), `marks` (frozenset), `name` (str or None). Edge
-    attributes: `label` (readable string), `bdd` (the label BDD); the key of an edge is its
-    position among the edges of its source. Graph attributes: `aps`, `acceptance`.
+    attribute: `label` (readable string); the key of an edge is its position among the
+    edges of its source, so its BDD is `aut.edges[q][key][0]`. Graph attributes: `aps`,
+    `acceptance`.  The graph holds no BDD nodes: networkx graphs keep reference cycles,
+    and a collected cycle may free a CUDD manager before its nodes.
     """
     marks = aut.marks or ()
     g = nx.MultiDiGraph(aps=aut.aps, acceptance=aut.acceptance)
@@ -248,7 +250,7 @@ def to_networkx(aut: Automaton) -> nx.MultiDiGraph:
         g.add_node(q, initial=q == aut.initial, marks=marks[q], name=name)
     for q, out in enumerate(aut.edges):
         for i, (label, dst) in enumerate(out):
-            g.add_edge(q, dst, key=i, label=label_to_str(aut.bdd, label), bdd=label)
+            g.add_edge(q, dst, key=i, label=label_to_str(aut.bdd, label))
     return g
 
 
