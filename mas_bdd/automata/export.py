@@ -76,9 +76,9 @@ def label_from_str(bdd: Any, text: str) -> Any:
 class _LabelParser:
     """Recursive descent over the tokens of one label.
 
-    A class rather than nested closures: closures that call each other form reference
-    cycles, and the garbage collector may then free the BDD manager before the nodes of
-    a failed parse's frames, which CUDD reports as nodes still referenced.
+    A class rather than nested closures: closures that call each other form a reference
+    cycle that holds the manager, and a collected cycle may free the manager before
+    nodes still alive (CUDD then reports them as referenced and leaks the manager).
     """
 
     def __init__(self, bdd: Any, text: str) -> None:
