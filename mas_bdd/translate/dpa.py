@@ -50,6 +50,7 @@ destination, so labels partition `true`.
 
 from __future__ import annotations
 
+from itertools import repeat
 from typing import Any
 
 from ..automata import Acceptance, AcceptanceKind, Automaton, new_manager
@@ -187,14 +188,18 @@ class _Builder:
         self._master_automaton(self.engine.encode(g))
         self.comps: list[Component] = []
         self._comp_id: dict[Component, int] = {}
-        self._comp_next: list[list[tuple[int, bool]] | None] = []
+        # Per component and letter: -1 when it dies, else 2 * successor + (1 if accepting).
+        self._comp_next: list[list[int] | None] = []
         # Per component, bit sets of the components known to cover it and of those
         # compared with it.
         self._covers: list[int] = []
         self._checked: list[int] = []
         self._jumps_of: list[tuple[int, ...] | None] = [None] * len(self.masters)
-        self._runs_step: dict[tuple[tuple[int, bool], ...], tuple[tuple[int, ...], int]] = {}
+        self._runs_step: dict[tuple[int, ...], tuple[tuple[int, ...], int]] = {}
         self._with_jumps: dict[tuple[int, tuple[int, ...]], tuple[int, ...]] = {}
+        # (same master SCC?, master successor, stepped run list) -> (DPA successor, colour):
+        # the whole of a DPA step depends on these only, so macros that step alike share it.
+        self._moves: dict[tuple[bool, int, tuple[int, ...]], tuple[int, int]] = {}
         start = (0, self._add_jumps(0, ()))
         self.macro_index = {start: 0}
         self.macros = [start]
@@ -238,13 +243,16 @@ class _Builder:
             self._checked.append(0)
         return k
 
-    def _component_row(self, k: int) -> list[tuple[int, bool]]:
-        """Per letter: the successor of component k (-1 when it dies) and whether the step
-        is accepting."""
+    def _component_row(self, k: int) -> list[int]:
+        """Per letter: -1 when component k dies, else 2 * its successor + 1 if the step is
+        accepting, + 0 if not (one int per entry keeps the run lists' columns cheap to
+        hash)."""
         row = self._comp_next[k]
         if row is None:
-            row = self._comp_next[k] = [self._step_component(self.comps[k], li)
-                                        for li in range(self.nletters)]
+            row = self._comp_next[k] = [
+                -1 if c2 < 0 else 2 * c2 + accepting
+                for c2, accepting in (self._step_component(self.comps[k], li)
+                                      for li in range(self.nletters))]
         return row
 
     def _step_component(self, c: Component, li: int) -> tuple[int, bool]:
@@ -311,22 +319,27 @@ class _Builder:
             got = self._with_jumps[key] = tuple(out)
         return got
 
-    def _step_runs(self, stepped: tuple[tuple[int, bool], ...]) -> tuple[tuple[int, ...], int]:
-        """The run list after a letter, before the jumps, from each component's step
-        (successor or -1, accepting), and the colour of the step: 2k+1 for a component
-        dropped at position k (it dies, or an older one covers it), 2k+2 for an accepting
-        one at k; the least event counts."""
+    def _step_runs(self, stepped: tuple[int, ...]) -> tuple[tuple[int, ...], int]:
+        """The run list after a letter, before the jumps, from each component's step (as in
+        `_component_row`), and the colour of the step: 2k+1 for a component dropped at
+        position k (it dies, or an older one covers it), 2k+2 for an accepting one at k;
+        the least event counts."""
         got = self._runs_step.get(stepped)
         if got is None:
+            covers, checked = self._covers, self._checked
             kept: list[int] = []
             present = 0
             event = _NO_EVENT
-            for k, (c2, accepting) in enumerate(stepped):
-                if c2 < 0 or self._covered(c2, present):
-                    event = min(event, 2 * k + 1)
+            for k, code in enumerate(stepped):
+                c2 = code >> 1
+                # `_covered`, with its two cheap answers inlined
+                if code < 0 or covers[c2] & present or (
+                        present & ~checked[c2] and self._covered(c2, present)):
+                    if event > 2 * k + 1:
+                        event = 2 * k + 1
                     continue
-                if accepting:
-                    event = min(event, 2 * k + 2)
+                if code & 1 and event > 2 * k + 2:
+                    event = 2 * k + 2
                 kept.append(c2)
                 present |= 1 << c2
             got = self._runs_step[stepped] = (tuple(kept), event)
@@ -336,27 +349,26 @@ class _Builder:
     def expand(self, limit: int) -> bool:
         """Explore until the construction is complete (True) or has `limit` DPA states."""
         macros, index, succ = self.macros, self.macro_index, self.macro_succ
+        moves, scc_of = self._moves, self.scc_of
         while len(succ) < len(macros) and len(macros) < limit:
             m, runs = macros[len(succ)]
-            rows = [self._component_row(c) for c in runs]
             # per letter, each component's step
-            columns = list(zip(*rows, strict=True)) if rows else [()] * self.nletters
-            masters = self.master_succ[m]
+            columns = (zip(*[self._component_row(c) for c in runs], strict=True) if runs
+                       else repeat((), self.nletters))
+            scc = scc_of[m]
             out = []
-            seen: dict[tuple, tuple[int, int]] = {}  # letters that step alike share a target
-            for li, stepped in enumerate(columns):
-                sig = (masters[li], stepped)
-                got = seen.get(sig)
+            for m2, stepped in zip(self.master_succ[m], columns, strict=True):
+                same = scc_of[m2] == scc
+                sig = (same, m2, stepped)
+                got = moves.get(sig)
                 if got is None:
                     kept, event = self._step_runs(stepped)
-                    if self.scc_of[masters[li]] != self.scc_of[m]:
-                        kept = ()
-                    key = (masters[li], self._add_jumps(masters[li], kept))
+                    key = (m2, self._add_jumps(m2, kept if same else ()))
                     d = index.get(key)
                     if d is None:
                         d = index[key] = len(macros)
                         macros.append(key)
-                    got = seen[sig] = (d, event)
+                    got = moves[sig] = (d, event)
                 out.append(got)
             succ.append(out)
         self.done = len(succ) == len(macros)
