@@ -12,7 +12,9 @@ from . import formula as fm
 from .errors import LTLSyntaxError
 from .formula import Formula
 
-__all__ = ["parse"]
+__all__ = ["MAX_DEPTH", "parse"]
+
+MAX_DEPTH = 200  # syntax-tree levels; the translator recurses along them
 
 
 class _Spot(Exception):
@@ -102,12 +104,27 @@ def parse(text: str) -> Formula:
     (which would drag the parser into pickles of it, e.g. when tblib is installed).
     """
     try:
-        return _parser().parse(text)
+        f = _parser().parse(text)
+        depth = _depth(f)
+        if depth <= MAX_DEPTH:
+            return f
+        found = (1, 1, f"the formula is nested {depth} levels deep, and at most {MAX_DEPTH} "
+                 "are supported (a chain of & or | takes one level per operand: group "
+                 "long chains in parentheses)")
     except _Spot as e:
         found = (e.token.line, e.token.column, e.message)
     except UnexpectedInput as e:
         found = _describe(text, e)
     raise LTLSyntaxError(text, *found)
+
+
+def _depth(f: Formula) -> int:
+    """Levels of the syntax tree, counted without recursion (shared subformulas once)."""
+    depth, level = 0, {f}
+    while level:
+        depth += 1
+        level = {a for g in level for a in g.args}
+    return depth
 
 
 def _describe(text: str, e: UnexpectedInput) -> tuple[int, int, str]:
