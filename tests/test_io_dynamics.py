@@ -54,7 +54,7 @@ def test_builtin_model_options(tmp_path):
     ('{ type = "vehicle", tau = 0 }', "arena.dynamics.tau", "must be positive"),
     ('{ type = "vehicle", tau = -0.3 }', "arena.dynamics.tau", "must be positive"),
     ('{ type = "integrator", tau = 1, substeps = 0 }', "arena.dynamics.substeps",
-     "positive integer"),
+     "an integer from 1 to"),
     ('{ type = "integrator", tau = 1, disturbance = -1 }', "arena.dynamics", "nonnegative"),
     ('{ type = "integrator", tau = 1, speed = 2 }', "arena.dynamics.speed", "unknown field"),
     ('{ type = "warp", tau = 1 }', "arena.dynamics.type", "'warp'"),

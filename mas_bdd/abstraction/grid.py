@@ -6,6 +6,7 @@ points anywhere on the real line are wrapped into it.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -105,7 +106,7 @@ class Grid:
 
     @property
     def num_cells(self) -> int:
-        return int(np.prod(self.shape))
+        return math.prod(self.shape)
 
     @property
     def wraps(self) -> np.ndarray:

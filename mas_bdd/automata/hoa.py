@@ -84,6 +84,7 @@ class _State:
 
 
 _ONCE = ("States", "AP", "Acceptance", "acc-name", "tool", "name")
+MAX_STATES = 2**20  # every declared state gets its lists, body or not
 
 
 class _Reader:
@@ -164,7 +165,11 @@ class _Reader:
 
     def header_item(self, h: _Header, tok: Token, name: str) -> None:
         if name == "States":
-            h.num_states = self.expect(Kind.INT, "the number of states").value
+            count = self.expect(Kind.INT, "the number of states")
+            if count.value > MAX_STATES:
+                self.fail(count, f"`States: {count.value}` declares more states than this "
+                          f"reader takes ({MAX_STATES:,})")
+            h.num_states = count.value
         elif name == "Start":
             start = self.expect(Kind.INT, "an initial state")
             if self.at(Kind.PUNCT, "&"):

@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import importlib
+import inspect
 import math
 import re
 import sys
@@ -117,6 +118,8 @@ def _show(value: Any) -> str:
     return repr(value)
 
 
+MAX_INPUTS = 2**16  # inputs of one agent: each is tabulated against every cell
+MAX_SUBSTEPS = 10_000  # RK4 steps per sampling period, each over every (cell, input)
 CONTINUOUS = {  # type name -> model function, and whether it takes the state dimension
     "vehicle": (vehicle, False), "unicycle": (unicycle, False),
     "omnidirectional": (omnidirectional, False), "dcdc": (dcdc, False),
@@ -155,7 +158,7 @@ def _dynamics(r: _Reader, value: Any, field: str, dim: int, inputs: np.ndarray,
                      f"got {_show(kind)}")
     extra = {"f", "growth"} if kind == "python" else set()
     t = r.table(value, field, {"type", "tau", "disturbance", "substeps"} | extra)
-    if "tau" not in t and kind == "python":
+    if "tau" not in t and (kind == "python" or _needs_tau(CONTINUOUS[kind][0])):
         raise r.fail(f"{field}.tau", "missing (the sampling time)")
     options: dict[str, Any] = {}
     if "tau" in t:
@@ -175,15 +178,22 @@ def _dynamics(r: _Reader, value: Any, field: str, dim: int, inputs: np.ndarray,
             model = make(**options, **({"dim": dim} if takes_dim else {}))
         if "substeps" in t:
             steps = t["substeps"]
-            if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
-                raise r.fail(f"{field}.substeps", f"expected a positive integer, got "
-                             f"{_show(steps)}")
+            if (isinstance(steps, bool) or not isinstance(steps, int) or steps < 1
+                    or steps > MAX_SUBSTEPS):
+                raise r.fail(f"{field}.substeps", f"expected an integer from 1 to "
+                             f"{MAX_SUBSTEPS:,}, got {_show(steps)}")
             model = dataclasses.replace(model, substeps=steps)
     except SpecError:
         raise
     except ValueError as e:
         raise r.fail(field, str(e)) from None
     return model
+
+
+def _needs_tau(make: Callable[..., Any]) -> bool:
+    """Whether a built-in model has no default sampling time."""
+    tau = inspect.signature(make).parameters["tau"]
+    return tau.default is inspect.Parameter.empty
 
 
 def _import(r: _Reader, name: Any, field: str, base: Path) -> Callable[..., Any]:
@@ -339,6 +349,8 @@ def _periodic(r: _Reader, raw: Any, field: str, lower: tuple[float, ...],
     return tuple(out)
 
 
+
+
 def _inputs(r: _Reader, raw: Any, field: str) -> np.ndarray:
     """An explicit list of input vectors, or ``{lower, upper, eta}``: the grid of points
     from ``lower`` to ``upper`` in steps of ``eta`` (as the state grid's cell centres)."""
@@ -353,10 +365,14 @@ def _inputs(r: _Reader, raw: Any, field: str) -> np.ndarray:
         eta = r.vector(t["eta"], f"{field}.eta", len(lower), positive=True,
                        what=" (one per entry of lower)")
         try:
-            points = Grid(lower, upper, eta).centres()
+            grid = Grid(lower, upper, eta)
         except ValueError as e:
             raise r.fail(field, str(e).replace("grid", "input grid", 1)) from None
-        return points
+        if grid.num_cells > MAX_INPUTS:
+            raise r.fail(field, f"the input grid has {grid.num_cells:,} points "
+                         f"({' x '.join(map(str, grid.shape))}); at most {MAX_INPUTS:,} are "
+                         "supported (a larger eta gives fewer)")
+        return grid.centres()
     if not isinstance(raw, list) or not raw:
         raise r.fail(field, f"expected a non-empty list of input vectors or a table "
                      f"{{lower, upper, eta}}, got {_show(raw)}")
