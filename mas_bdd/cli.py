@@ -134,8 +134,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             rows.append(summary(result, sim, args.spec))
             if result.out_of_memory:
                 status = 3
-                _fail(f"{args.spec}: {method.value} method: {result.message} (--memory "
-                      f"{args.memory / 2**30:g} GiB)", 3)
+                cap = "" if args.memory is None else f" (--memory {args.memory / 2**30:g} GiB)"
+                _fail(f"{args.spec}: {method.value} method: {result.message}{cap}", 3)
             elif not result.realizable:
                 status = 1
                 _fail(f"{args.spec}: {method.value} method: unrealisable — the domain became "

@@ -205,9 +205,12 @@ def build_agents(problem: Problem, tasks: list[tuple[Formula | None, Automaton]]
         try:
             model = clock.run("abstraction", SymbolicModel.build, ctx, a.grid, a.inputs,
                               a.dynamics, x, u)
-        except (ValueError, TypeError, ArithmeticError) as e:  # a user model's failure too
-            raise ProblemError(f"agent {a.name!r}: the dynamics cannot be abstracted: {e}",
-                               a.name, "dynamics") from e
+        except (ValueError, TypeError, ArithmeticError, LookupError, AttributeError) as e:
+            # a user model's failure too; the memory cap is the caller's to report
+            if ctx.out_of_memory():
+                raise
+            raise ProblemError(f"agent {a.name!r}: the dynamics cannot be abstracted: "
+                               f"{type(e).__name__}: {e}", a.name, "dynamics") from e
         try:
             atoms, avoided = clock.run("abstraction", _atoms, a, model, f, aut)
         except LabellingError as e:
