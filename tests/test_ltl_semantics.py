@@ -180,6 +180,9 @@ def test_nnf_dualities(text, expected):
     [
         ("F F a", "F a"),
         ("G G a", "G a"),
+        ("F G F a", "G F a"),
+        ("G F G a", "F G a"),
+        ("G(F(G(F(G(F a)))))", "G F a"),
         ("X true", "true"),
         ("X false", "false"),
         ("F true", "true"),
@@ -202,7 +205,7 @@ def test_nnf_dualities(text, expected):
         ("a -> false", "!a"),
         ("a <-> true", "a"),
         ("a xor true", "!a"),
-        ("G F G G a & true", "G F G a"),
+        ("G F G G a & true", "F G a"),
     ],
 )
 def test_simplify_examples(text, expected):

@@ -150,6 +150,8 @@ def _make_unary(op: Op, a: Formula) -> Formula:
         return _make_unary(Op.F, a.args[-1])  # F F b = F b, F(a U b) = F b
     if op is Op.G and a.op in (Op.G, Op.R):
         return _make_unary(Op.G, a.args[-1])  # G G b = G b, G(a R b) = G b
+    if {op, a.op} == {Op.F, Op.G} and a.args[0].op is op:
+        return a  # F G F b = G F b, G F G b = F G b
     return Formula(op, (a,))
 
 
