@@ -287,7 +287,7 @@ ORPHAN = """
 import sys, time
 from concurrent.futures import ProcessPoolExecutor
 import multiprocessing, os
-from mas_bdd.bench.executors import exit_with_parent
+from mas_bdd.bench.orphans import exit_with_parent
 pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"),
                            initializer=exit_with_parent, initargs=(os.getpid(), 0.1))
 pool.submit(time.sleep, 0).result()

@@ -15,8 +15,6 @@ from __future__ import annotations
 import logging
 import multiprocessing
 import os
-import threading
-import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import ExitStack, contextmanager
@@ -24,6 +22,7 @@ from typing import Any
 
 from mas_bdd.bench.grid import Task
 from mas_bdd.bench.isolate import Limits, run_isolated
+from mas_bdd.bench.orphans import exit_with_parent
 from mas_bdd.bench.records import complete
 
 EXECUTORS = ("sequential", "process", "dask")
@@ -58,20 +57,6 @@ def _sequential() -> Run:
     def run(tasks: Sequence[Task], limits: Limits, on_done: Done | None = None):
         return _collect(tasks, ((t, run_isolated(t, limits)) for t in tasks), on_done)
     return run
-
-
-def exit_with_parent(parent: int, period: float = 1.0) -> None:
-    """Pool initializer: end this worker once ``parent`` (the bench process) is gone.
-
-    A pool worker whose parent is killed would otherwise go on with the runs already
-    queued to it, for nobody; its own run's child then stops at its next event, on the
-    broken pipe.
-    """
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(period)
-        os._exit(1)
-    threading.Thread(target=watch, daemon=True).start()
 
 
 def _pool(stack: ExitStack, workers: int) -> Run:

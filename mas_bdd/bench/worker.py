@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from mas_bdd.bench.orphans import exit_with_parent
 from mas_bdd.progress import ProgressEvent
 
 MARK = "MAS-BDD-BENCH "
@@ -141,6 +142,7 @@ def _limit_memory(limit: int | None) -> None:
 
 
 def main() -> None:
+    exit_with_parent()  # a killed supervisor leaves no run behind
     payload = json.loads(sys.stdin.read())
     tracker = Tracker()
     try:
