@@ -889,3 +889,11 @@ def test_alias_errors():
 def test_states_zero_is_an_error():
     e = error_of("HOA: v1\nStates: 0\nAcceptance: 0 t\n--BODY--\n--END--\n")
     assert "no states" in e.message and (e.line, e.column) == (1, 1)
+
+
+@pytest.mark.parametrize("header", ["States: 1048577\n", ""])
+def test_more_states_than_the_reader_takes(header):
+    text = (f"HOA: v1\n{header}Start: 0\nAP: 1 \"a\"\nAcceptance: 0 t\n--BODY--\n"
+            "State: 0\n[t] 1048576\n--END--\n")
+    with pytest.raises(HOAError, match="more .*than this reader takes"):
+        from_hoa(text)

@@ -424,6 +424,9 @@ def _build(reader: _Reader, h: _Header, states: dict[int, _State]) -> Automaton:
         n = max(numbers) + 1 if numbers else 0
     if n == 0:
         reader.fail(h.first, "the automaton has no states")
+    if n > MAX_STATES:
+        reader.fail(h.first, f"the automaton numbers its states up to {n - 1}, more than this "
+                    f"reader takes ({MAX_STATES:,})")
     if not h.starts:
         reader.fail(h.first, "the automaton has no initial state (`Start:`)")
     for t in h.starts:
