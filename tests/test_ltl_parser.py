@@ -254,3 +254,17 @@ def test_syntax_error_is_a_value_error_and_picklable():
 ])
 def test_standalone_operator_runs_read_as_in_spot(text, expected):
     assert parse(text) == parse(expected)
+
+
+def test_depth_limit_is_what_the_translator_takes():
+    from mas_bdd.ltl.parser import MAX_DEPTH, _depth
+    from mas_bdd.translate import translate
+
+    def chain(n: int) -> str:
+        return " & ".join(f"(X a{i % 4})" for i in range(n))
+
+    deepest = parse(chain(MAX_DEPTH - 1))
+    assert _depth(deepest) == MAX_DEPTH
+    assert translate(deepest).num_states == 4  # no RecursionError at the limit
+    with pytest.raises(LTLSyntaxError, match=f"nested {MAX_DEPTH + 1} levels deep"):
+        parse(chain(MAX_DEPTH))

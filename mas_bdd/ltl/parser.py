@@ -14,7 +14,7 @@ from .formula import Formula
 
 __all__ = ["MAX_DEPTH", "parse"]
 
-MAX_DEPTH = 200  # syntax-tree levels; the translator recurses along them
+MAX_DEPTH = 100  # syntax-tree levels; the translator recurses along them (5 frames each)
 
 
 class _Spot(Exception):
