@@ -208,7 +208,7 @@ def build_agents(problem: Problem, tasks: list[tuple[Formula | None, Automaton]]
         except (ValueError, TypeError, ArithmeticError, LookupError, AttributeError) as e:
             # a user model's failure too; the memory cap is the caller's to report
             if ctx.out_of_memory():
-                raise
+                raise MemoryError(str(e)) from e
             raise ProblemError(f"agent {a.name!r}: the dynamics cannot be abstracted: "
                                f"{type(e).__name__}: {e}", a.name, "dynamics") from e
         try:
