@@ -84,7 +84,7 @@ class _State:
 
 
 _ONCE = ("States", "AP", "Acceptance", "acc-name", "tool", "name")
-MAX_STATES = 2**20  # every declared state gets its lists, body or not
+MAX_STATES = 2**20  # every state gets its lists, whether the body defines it or not
 
 
 class _Reader:
@@ -165,11 +165,7 @@ class _Reader:
 
     def header_item(self, h: _Header, tok: Token, name: str) -> None:
         if name == "States":
-            count = self.expect(Kind.INT, "the number of states")
-            if count.value > MAX_STATES:
-                self.fail(count, f"`States: {count.value}` declares more states than this "
-                          f"reader takes ({MAX_STATES:,})")
-            h.num_states = count.value
+            h.num_states = self.expect(Kind.INT, "the number of states").value
         elif name == "Start":
             start = self.expect(Kind.INT, "an initial state")
             if self.at(Kind.PUNCT, "&"):
@@ -425,8 +421,8 @@ def _build(reader: _Reader, h: _Header, states: dict[int, _State]) -> Automaton:
     if n == 0:
         reader.fail(h.first, "the automaton has no states")
     if n > MAX_STATES:
-        reader.fail(h.first, f"the automaton numbers its states up to {n - 1}, more than this "
-                    f"reader takes ({MAX_STATES:,})")
+        reader.fail(h.first, f"the automaton has {n:,} states (declared by `States:` or "
+                    f"numbered in the body), more than this reader takes ({MAX_STATES:,})")
     if not h.starts:
         reader.fail(h.first, "the automaton has no initial state (`Start:`)")
     for t in h.starts:
