@@ -255,19 +255,8 @@ class ExplicitGame:
         return (self.allowed & z[self.nxt]).any(axis=(2, 3)).reshape(-1)
 
     def winning(self) -> np.ndarray:
-        """``◇□ good ∧ □ safe``: μY. νZ. safe ∧ ((good ∧ CPre Z) ∨ CPre Y)."""
-        y = np.zeros_like(self.safe)
-        while True:
-            cy = self.cpre(y)
-            z = self.safe.copy()
-            while True:
-                z2 = self.safe & ((self.good & self.cpre(z)) | cy)
-                if (z2 == z).all():
-                    break
-                z = z2
-            if (z == y).all():
-                return y
-            y = z
+        """``◇□ good ∧ □ safe``."""
+        return persistence_winning(self.cpre, self.safe, self.good)
 
     def ranks(self) -> tuple[np.ndarray, np.ndarray]:
         """The trap (largest set in safe ∧ good that can be kept) and the attractor rank
@@ -298,12 +287,17 @@ def single_winning(a: ExplicitAgent) -> np.ndarray:
     def cpre(z):
         return (adm & z[nxt]).any(axis=1)
 
-    y = np.zeros(n, dtype=bool)
+    return persistence_winning(cpre, np.ones(n, dtype=bool), good)
+
+
+def persistence_winning(cpre, safe: np.ndarray, good: np.ndarray) -> np.ndarray:
+    """``◇□ good ∧ □ safe`` by the textbook μY. νZ. safe ∧ ((good ∧ CPre Z) ∨ CPre Y)."""
+    y = np.zeros_like(safe)
     while True:
         cy = cpre(y)
-        z = np.ones(n, dtype=bool)
+        z = safe.copy()
         while True:
-            z2 = (good & cpre(z)) | cy
+            z2 = safe & ((good & cpre(z)) | cy)
             if (z2 == z).all():
                 break
             z = z2
