@@ -326,12 +326,42 @@ def random_region(grid: Grid, rng: np.random.Generator, aligned: bool) -> Region
     return Region("r", tuple(lo), tuple(hi), dims)
 
 
-@pytest.mark.parametrize("seed", range(150))
-def test_inner_and_outer_masks(seed):
-    rng = np.random.default_rng(seed)
-    grid = random_dyadic_grid(rng)
-    aligned = seed % 3 != 0
+def copies_contain(grid: Grid, region: Region, pts: np.ndarray) -> np.ndarray:
+    """Oracle: whether some copy of each point, up to three periods away on the periodic
+    dimensions, lies in the plain box."""
+    dims = list(region.dims)
+    period = np.array([grid.periodic[d] or 0.0 for d in dims])
+    inside = np.zeros(len(pts), dtype=bool)
+    for ms in itertools.product(*([range(-3, 4) if grid.periodic[d] else [0] for d in dims])):
+        q = pts[:, dims] + np.array(ms) * period
+        inside |= np.all((q >= np.array(region.lo)) & (q <= np.array(region.hi)), axis=1)
+    return inside
+
+
+def periodic_case(rng: np.random.Generator, aligned: bool) -> tuple[Grid, Region]:
+    """A grid with some dimensions periodic, and a region moved whole periods away on
+    them (up to two), sometimes longer than a period."""
+    grid = random_periodic(rng, random_dyadic_grid(rng))
     region = random_region(grid, rng, aligned)
+    lo, hi = list(region.lo), list(region.hi)
+    for axis, d in enumerate(region.dims):
+        if grid.periodic[d]:
+            shift = int(rng.integers(-2, 3)) * grid.periodic[d]
+            lo[axis] += shift
+            hi[axis] = min(hi[axis] + shift, lo[axis] + 1.25 * grid.periodic[d])
+    return grid, Region("r", tuple(lo), tuple(hi), region.dims)
+
+
+@pytest.mark.parametrize("seed", range(230))
+def test_inner_and_outer_masks(seed):
+    """Seeds from 150 on: periodic dimensions, where a region takes in every copy."""
+    rng = np.random.default_rng(seed)
+    aligned = seed % 3 != 0
+    if seed < 150:
+        grid = random_dyadic_grid(rng)
+        region = random_region(grid, rng, aligned)
+    else:
+        grid, region = periodic_case(rng, aligned)
     inner = cell_mask(grid, region, Approximation.INNER)
     outer = cell_mask(grid, region, Approximation.OUTER)
     assert inner.shape == outer.shape == grid.shape
@@ -339,7 +369,8 @@ def test_inner_and_outer_masks(seed):
     for cell in itertools.product(*(range(n) for n in grid.shape)):
         pts = cell_samples(grid, cell)
         assert np.all(grid.cell_of(pts) == np.array(cell))
-        inside = region.contains(pts)
+        inside = region.contains(pts, grid.periodic)
+        assert np.array_equal(inside, copies_contain(grid, region, pts)), (cell, region)
         if inner[cell]:
             assert inside.all(), (cell, region)
         if inside.any():
@@ -349,7 +380,7 @@ def test_inner_and_outer_masks(seed):
             assert outer[cell] == inside.any(), (cell, region)
     # every sampled point of the region that lies in the grid is in an outer cell
     pts = region_samples(grid, region, rng)
-    assert region.contains(pts).all()
+    assert region.contains(pts, grid.periodic).all()
     for idx in grid.cell_of(pts):
         if np.all(idx >= 0):
             assert outer[tuple(idx)], (idx, region)

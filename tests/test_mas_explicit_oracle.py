@@ -36,7 +36,9 @@ import pytest
 
 from mas_bdd.io.spec import load_spec
 from mas_bdd.mas import Result, pair_terms, synthesize
+from mas_bdd.mas.barrier import BarrierError
 from mas_bdd.mas.setup import solve_tasks
+from mas_bdd.sim import simulate
 
 TOL = 1e-9
 WAIT, DONE, DEAD = 0, 1, 2  # monitor of "F t & G !obs": target pending, reached, failed
@@ -59,6 +61,7 @@ class Variant:
     distance: float
     lipschitz: float
     gamma: float
+    wrap: bool = False  # x0 periodic, of period ``size``: the arena is a ring
     # what each method must find (realisable, failed step): pins the variants' purpose
     expect: dict[str, tuple[bool, str | None]] = field(default_factory=dict)
 
@@ -78,6 +81,7 @@ class Variant:
             "eta = [1, 1]",
             "inputs = [" + ", ".join(f"[{a}, {b}]" for a, b in self.inputs) + "]",
             'dynamics = "single_integrator"',
+            *(["periodic = [true, false]"] if self.wrap else []),
             "[regions]",
             *(f"{k} = {box(b)}" for k, b in self.obstacles.items()),
             *(f"t{i + 1} = {box(b)}" for i, b in enumerate(self.targets)),
@@ -146,6 +150,12 @@ VARIANTS = [
     replace(BASE, name="walled", obstacles={"o1": cell_box(0, 2, 2, 1),
                                             "o2": cell_box(3, 2, 2, 1)},
             expect={"proposed": (False, "local"), "monolithic": (False, "global")}),
+    # a ring (x0 periodic): the wall's box crosses the seam, so it closes cells 4 and 0
+    # of the middle row; agents on either side of the seam are close
+    replace(BASE, name="ring-seam", wrap=True, distance=1.0, gamma=0.9,
+            obstacles={"o": ((3.6, 5.4), (1.6, 2.4))},
+            targets=(cell_box(0, 4), cell_box(4, 0)), starts=((1, 0), (3, 4)),
+            expect=BOTH),
     # the agents start in neighbouring cells, outside Ŝ
     replace(BASE, name="too-close", distance=1.0, starts=((1, 0), (2, 1)),
             expect={"proposed": (False, "compose"), "monolithic": (False, "compose")}),
@@ -155,20 +165,33 @@ VARIANTS = [
 # ---------------------------------------------------------------------------- oracle
 
 
-def box_inside(lo_c: np.ndarray, hi_c: np.ndarray, box: Box) -> np.ndarray:
-    """Half-open cells [lo_c, hi_c) lying inside the closed box."""
-    ok = np.ones(len(lo_c), dtype=bool)
-    for d, (a, b) in enumerate(box):
-        ok &= (lo_c[:, d] >= a - TOL) & (hi_c[:, d] <= b + TOL)
-    return ok
+def copies(box: Box, v: Variant) -> list[Box]:
+    """The box and, on a ring, its copies whole turns away along x0."""
+    shifts = range(-2, 3) if v.wrap else [0]
+    (a, b), y = box
+    return [((a + k * v.size, b + k * v.size), y) for k in shifts]
 
 
-def box_meets(lo_c: np.ndarray, hi_c: np.ndarray, box: Box) -> np.ndarray:
-    """Half-open cells [lo_c, hi_c) meeting the closed box."""
-    ok = np.ones(len(lo_c), dtype=bool)
-    for d, (a, b) in enumerate(box):
-        ok &= (lo_c[:, d] <= b + TOL) & (hi_c[:, d] > a + TOL)
-    return ok
+def box_inside(lo_c: np.ndarray, hi_c: np.ndarray, box: Box, v: Variant) -> np.ndarray:
+    """Half-open cells [lo_c, hi_c) lying inside the closed box (or one of its copies)."""
+    out = np.zeros(len(lo_c), dtype=bool)
+    for c in copies(box, v):
+        ok = np.ones(len(lo_c), dtype=bool)
+        for d, (a, b) in enumerate(c):
+            ok &= (lo_c[:, d] >= a - TOL) & (hi_c[:, d] <= b + TOL)
+        out |= ok
+    return out
+
+
+def box_meets(lo_c: np.ndarray, hi_c: np.ndarray, box: Box, v: Variant) -> np.ndarray:
+    """Half-open cells [lo_c, hi_c) meeting the closed box (or one of its copies)."""
+    out = np.zeros(len(lo_c), dtype=bool)
+    for c in copies(box, v):
+        ok = np.ones(len(lo_c), dtype=bool)
+        for d, (a, b) in enumerate(c):
+            ok &= (lo_c[:, d] <= b + TOL) & (hi_c[:, d] > a + TOL)
+        out |= ok
+    return out
 
 
 @dataclass
@@ -224,13 +247,15 @@ def explicit_agent(v: Variant, k: int) -> ExplicitAgent:
     lo_c, hi_c = centres - 0.5, centres + 0.5
     inputs = np.array(v.inputs, dtype=float)
     nxt = centres[:, None, :] + inputs[None, :, :]
+    if v.wrap:
+        nxt[..., 0] = np.mod(nxt[..., 0], n)
     on = np.all((nxt >= -TOL) & (nxt <= n - 1 + TOL), axis=-1)
     flat = (np.rint(nxt[..., 0]) * n + np.rint(nxt[..., 1])).astype(np.int64)
     succ = np.where(on, flat, -1)
-    target = box_inside(lo_c, hi_c, v.targets[k])
+    target = box_inside(lo_c, hi_c, v.targets[k], v)
     obstacle = np.zeros(len(centres), dtype=bool)
     for b in v.obstacles.values():
-        obstacle |= box_meets(lo_c, hi_c, b)
+        obstacle |= box_meets(lo_c, hi_c, b, v)
     si, sj = v.starts[k]
     return ExplicitAgent(n, centres, succ, target, obstacle, si * n + sj)
 
@@ -321,7 +346,10 @@ def barrier_terms(v: Variant, a1: ExplicitAgent, a2: ExplicitAgent,
     margin = v.lipschitz * eta_max / 2
 
     def B(p, q):
-        return np.max(np.abs(p - q), axis=-1) - v.distance
+        gap = np.abs(p - q)
+        if v.wrap:  # the shorter way round the ring
+            gap[..., 0] = np.minimum(gap[..., 0], v.size - gap[..., 0])
+        return np.max(gap, axis=-1) - v.distance
 
     b = B(a1.centres[:, None, :], a2.centres[None, :, :])  # (n1, n2)
     safe = b - margin >= -TOL
@@ -616,3 +644,37 @@ def test_variants_are_not_vacuous(runs):
         prop, mono = runs[(v.name, "proposed")].oracle, runs[(v.name, "monolithic")].oracle
         if prop.game is not None:
             assert prop.game.allowed.sum() < mono.game.allowed.sum()
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_ring_closed_loop_measures_round_the_seam(runs, method):
+    """On the ring the closed loop's distance and obstacle hits wrap too: states pass the
+    seam unwrapped (x0 beyond the grid), and the measured minimum is the oracle's."""
+    run = runs[("ring-seam", method)]
+    v = run.variant
+    (s1, s2) = (np.array(s, dtype=float) for s in v.starts)
+    behind = [s1 - (2 * v.size, 0), s2]  # agent 1 two turns back: the same cell
+    for seed in range(5):
+        sim = simulate(run.result, seed=seed, initial=behind if seed % 2 else None)
+        assert all(sim.reached.values()) and sim.obstacle_hits == 0
+        assert sim.visits["a1"]["t1"] > 0 and sim.visits["a2"]["t2"] > 0
+        gap = np.abs(sim.states[:, 0, :] - sim.states[:, 1, :])
+        gap[:, 0] = np.mod(gap[:, 0], v.size)
+        gap[:, 0] = np.minimum(gap[:, 0], v.size - gap[:, 0])
+        assert sim.min_distance == pytest.approx(gap.max(axis=1).min())
+        assert sim.min_distance >= v.distance
+    # from the target's copy one turn on, agent 1 has reached: the regions wrap as well
+    a1 = run.result.problem.agents[0]
+    t1 = next(r for r in a1.regions if r.name == "t1")
+    assert a1.regions_at(np.array([0.2 + v.size, 4.0]))["t1"]
+    assert not t1.contains(np.array([0.2 + v.size, 4.0]))  # a plain box does not
+
+
+def test_barrier_needs_equal_periods(runs):
+    """A barrier between a ring coordinate and a line coordinate has no distance."""
+    line, ring = runs[("corridor-g0.5", "proposed")], runs[("ring-seam", "proposed")]
+    (b,) = line.result.problem.barriers
+    pos = line.result.problem.agents[0].position_dims
+    with pytest.raises(BarrierError, match="different periods"):
+        pair_terms(b, line.result.agents[0].model, pos, ring.result.agents[1].model, pos,
+                   lambda r: 0.5 * r)

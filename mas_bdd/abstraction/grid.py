@@ -21,6 +21,15 @@ def snap(cells: np.ndarray, tol: float = SNAP) -> np.ndarray:
     return np.where(np.abs(cells - nearest) < tol, nearest, cells)
 
 
+def wrapped_gap(diff: np.ndarray, period: float | None) -> np.ndarray:
+    """``|diff|`` on a line, or the shorter way round a circle of length ``period``."""
+    gap = np.abs(np.asarray(diff, dtype=float))
+    if period is None:
+        return gap
+    gap = np.mod(gap, period)
+    return np.minimum(gap, period - gap)
+
+
 def quantise(cells: np.ndarray) -> np.ndarray:
     """Positions in cells as the quantiser sees them: a point less than ``SNAP`` below an
     edge counts as on it, so cell k is ``[k − SNAP, k + 1 − SNAP)`` in cell units."""

@@ -28,7 +28,10 @@ class Approximation(Enum):
 
 @dataclass(frozen=True)
 class Region:
-    """A closed box ``[lo, hi]`` over the given state dimensions."""
+    """A closed box ``[lo, hi]`` over the given state dimensions; on a periodic
+    dimension it stands for all its copies a whole number of periods apart, so it may
+    cross the period's end (``[3, 3.5]`` on an angle in ``[-π, π)`` takes in
+    ``[-π, 3.5 − 2π]``)."""
 
     name: str
     lo: tuple[float, ...]
@@ -42,10 +45,20 @@ class Region:
             if not (np.isfinite(a) and np.isfinite(b)) or a > b:
                 raise ValueError(f"region {self.name!r}: bounds [{a}, {b}] are not an interval")
 
-    def contains(self, points: np.ndarray) -> np.ndarray:
-        """Whether concrete points (last axis = full state) lie in the region."""
-        p = np.asarray(points)[..., list(self.dims)]
-        return np.all((p >= np.asarray(self.lo)) & (p <= np.asarray(self.hi)), axis=-1)
+    def contains(self, points: np.ndarray,
+                 periods: Sequence[float | None] | None = None) -> np.ndarray:
+        """Whether concrete points (last axis = full state) lie in the region; on a
+        dimension with a period (``periods`` per state dimension, as ``Grid.periodic``) a
+        point lies in it when one of its copies a whole number of periods away does."""
+        p = np.asarray(points, dtype=float)[..., list(self.dims)]
+        lo, hi = np.asarray(self.lo), np.asarray(self.hi)
+        if periods is not None:
+            for axis, d in enumerate(self.dims):
+                period = periods[d] if d < len(periods) else None
+                if period is not None:
+                    shift = np.floor((p[..., axis] - lo[axis]) / period) * period
+                    p[..., axis] -= shift  # the copy at or just above lo
+        return np.all((p >= lo) & (p <= hi), axis=-1)
 
 
 class LabellingError(ValueError):
@@ -65,14 +78,26 @@ def cell_mask(grid: Grid, region: Region, how: Approximation) -> np.ndarray:
         k = np.arange(grid.shape[d])
         # cell k spans [edge + k e, edge + (k+1) e) in cell units [k, k+1)
         a, b = snap((np.array([region.lo[axis], region.hi[axis]]) - grid.edge[d]) / e)
-        if how is Approximation.INNER:
-            ok = (k >= a) & (k + 1 <= b)
-        else:
-            ok = (k <= b) & (k + 1 > a)
+        n = grid.shape[d]
+        if grid.periodic[d] is None:
+            ok = _covered(k, a, b, how)
+        elif b - a >= n:  # the box goes all the way round
+            ok = np.ones(n, dtype=bool)
+        else:  # the box from the copy of its lower end in the first period, maybe past it
+            shift = np.floor(a / n) * n
+            ok = _covered(k, a - shift, b - shift, how) | _covered(k + n, a - shift,
+                                                                    b - shift, how)
         shape = [1] * grid.dim
         shape[d] = grid.shape[d]
         mask &= ok.reshape(shape)
     return mask
+
+
+def _covered(k: np.ndarray, a: float, b: float, how: Approximation) -> np.ndarray:
+    """Cells ``[k, k+1)`` (in cell units) inside, or meeting, ``[a, b]``."""
+    if how is Approximation.INNER:
+        return (k >= a) & (k + 1 <= b)
+    return (k <= b) & (k + 1 > a)
 
 
 @dataclass(frozen=True)

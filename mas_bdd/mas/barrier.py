@@ -1,6 +1,7 @@
 """Pairwise control barrier functions on symbolic models: ``Ŝ`` and the pruning relation.
 
-For ``B_ij(x) = ‖p_i − p_j‖∞ − d`` the symbolic safe set is
+For ``B_ij(x) = ‖p_i − p_j‖∞ − d`` (on a periodic position dimension the gap the
+shorter way round) the symbolic safe set is
 ``Ŝ_ij = {x̂ : B(c_x̂) − L·η_max/2 ≥ 0}`` and an input is kept at ``x̂ ∈ Ŝ`` iff every
 successor satisfies ``B(c_x̂') − B(c_x̂) ≥ −α(B(c_x̂) − L·η_max/2)``.  On a grid the
 distance of centres takes few values ``v``, so the violating pairs are a union over
@@ -16,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mas_bdd.abstraction import SymbolicModel
+from mas_bdd.abstraction.grid import wrapped_gap
 from mas_bdd.mas.problem import Alpha, PairBarrier
 from mas_bdd.symbolic import BDDNode
 
@@ -47,9 +49,14 @@ class _PairDistance:
         self.axes = []
         values: set[float] = set()
         for di, dj in zip(pi, pj, strict=True):
+            period = mi.grid.periodic[di]
+            if period != mj.grid.periodic[dj]:
+                raise BarrierError(f"position dimensions {di} and {dj} of the barrier's agents "
+                                   f"have different periods ({period} and "
+                                   f"{mj.grid.periodic[dj]}), so their distance is undefined")
             ci = mi.grid.lower[di] + np.arange(mi.grid.shape[di]) * mi.grid.eta[di]
             cj = mj.grid.lower[dj] + np.arange(mj.grid.shape[dj]) * mj.grid.eta[dj]
-            diff = np.abs(ci[:, None] - cj[None, :])
+            diff = wrapped_gap(ci[:, None] - cj[None, :], period)
             self.axes.append((mi.x[di], mj.x[dj], diff))
             values.update(np.round(diff, 9).ravel().tolist())
         self.values = sorted(values)

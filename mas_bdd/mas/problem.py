@@ -31,7 +31,7 @@ class Agent:
 
     def regions_at(self, point: np.ndarray) -> dict[str, bool]:
         """Which of the agent's regions contain a concrete state."""
-        return {r.name: bool(r.contains(point)) for r in self.regions}
+        return {r.name: bool(r.contains(point, self.grid.periodic)) for r in self.regions}
 
 
 @dataclass(frozen=True)

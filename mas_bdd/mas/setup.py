@@ -161,7 +161,7 @@ def _initial_cell(agent: Agent, model: SymbolicModel, avoided: set[str]) -> dict
         raise ProblemError(f"agent {agent.name!r}: initial state {agent.initial} lies outside "
                            "the grid", agent.name, "initial")
     for r in agent.regions:
-        if r.name in avoided and r.contains(point):
+        if r.name in avoided and r.contains(point, agent.grid.periodic):
             raise ProblemError(f"agent {agent.name!r}: initial state {agent.initial} lies in "
                                f"region {r.name!r}, which its task avoids", agent.name,
                                "initial")

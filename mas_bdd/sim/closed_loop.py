@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mas_bdd.abstraction.grid import wrapped_gap
 from mas_bdd.mas import Problem, Result
 from mas_bdd.sim.refined import OutsideGrid, RefinedController
 from mas_bdd.synthesis.product import good_states
@@ -67,9 +68,10 @@ def _min_pair_distance(problem: Problem, states: list[np.ndarray]) -> float:
     best = np.inf
     for b in problem.barriers:
         i, j = index[b.first], index[b.second]
-        pi = np.array([s[i][list(agents[i].position_dims)] for s in states])
-        pj = np.array([s[j][list(agents[j].position_dims)] for s in states])
-        best = min(best, float(np.max(np.abs(pi - pj), axis=1).min()))
+        dims = list(zip(agents[i].position_dims, agents[j].position_dims, strict=True))
+        gaps = [wrapped_gap(np.array([s[i][di] - s[j][dj] for s in states]),
+                            agents[i].grid.periodic[di]) for di, dj in dims]
+        best = min(best, float(np.max(gaps, axis=0).min()))
     return float(best)
 
 
@@ -109,7 +111,7 @@ def simulate_refined(problem: Problem, controller: RefinedController,
     hits = 0
     for k in range(max_steps + 1):
         hits += sum(
-            any(r.contains(xi) for r in a.regions if r.name in avoided[a.name])
+            any(r.contains(xi, a.grid.periodic) for r in a.regions if r.name in avoided[a.name])
             for a, xi in zip(agents, x, strict=True)
         )
         if all(reached):
@@ -138,6 +140,7 @@ def simulate_refined(problem: Problem, controller: RefinedController,
         reached={a.name: r for a, r in zip(agents, reached, strict=True)},
         obstacle_hits=int(hits),
         min_distance=_min_pair_distance(problem, states) if problem.barriers else np.inf,
-        visits={a.name: {r.name: int(sum(r.contains(s[i]) for s in states)) for r in a.regions}
+        visits={a.name: {r.name: int(sum(r.contains(s[i], a.grid.periodic) for s in states))
+                   for r in a.regions}
                 for i, a in enumerate(agents)},
     )

@@ -58,7 +58,7 @@ class RefinedAgent:
         return dict(zip(self.x, (int(i) for i in index), strict=True))
 
     def regions_at(self, point: np.ndarray) -> dict[str, bool]:
-        return {r.name: bool(r.contains(point)) for r in self.regions}
+        return {r.name: bool(r.contains(point, self.grid.periodic)) for r in self.regions}
 
     def letter(self, point: np.ndarray) -> dict[str, bool]:
         """The letter the product reads at a concrete state.  ProductAgent.letter reads
