@@ -450,6 +450,12 @@ def test_input_grid_with_a_tiny_eta(tmp_path):
         load_spec(path)
 
 
+def test_input_list_too_long(tmp_path, monkeypatch):
+    monkeypatch.setattr("mas_bdd.io.spec.MAX_INPUTS", 5)  # the paper's list has eight
+    with pytest.raises(SpecError, match=r"arena\.inputs(.|\n)*8 inputs; at most 5"):
+        load_spec(paper(tmp_path))
+
+
 def test_cli_out_of_memory_without_memory_cap(tmp_path, capsys):
     text = base("patrol-1-agent.toml").replace("eta = [1, 1]", "eta = [1e-12, 1]")
     path = tmp_path / "spec.toml"

@@ -376,6 +376,8 @@ def _inputs(r: _Reader, raw: Any, field: str) -> np.ndarray:
     if not isinstance(raw, list) or not raw:
         raise r.fail(field, f"expected a non-empty list of input vectors or a table "
                      f"{{lower, upper, eta}}, got {_show(raw)}")
+    if len(raw) > MAX_INPUTS:
+        raise r.fail(field, f"{len(raw):,} inputs; at most {MAX_INPUTS:,} are supported")
     m = len(raw[0]) if isinstance(raw[0], list) else 0
     return np.array([r.vector(u, f"{field}[{j}]", m or None,
                               what=" (as many as the first input)")
