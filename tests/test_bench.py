@@ -209,6 +209,15 @@ def test_bad_input(argv, words, tmp_path, capsys):
     assert not list(tmp_path.iterdir())  # nothing written, nothing run
 
 
+def test_method_names_are_the_pipelines():
+    """The sweep knows the methods without importing the pipeline (a fast ``--help``);
+    its names must stay those of :class:`~mas_bdd.mas.Method`."""
+    from mas_bdd.bench.grid import METHODS
+    from mas_bdd.mas import Method
+
+    assert METHODS == tuple(m.value for m in Method)
+
+
 def test_bad_spec_file(tmp_path, capsys):
     spec = tmp_path / "broken.toml"
     spec.write_text(PAPER2.read_text().replace("distance = 3", "distance = -3"))
