@@ -215,7 +215,7 @@ def test_method_names_are_the_pipelines():
     from mas_bdd.bench.grid import METHODS
     from mas_bdd.mas import Method
 
-    assert METHODS == tuple(m.value for m in Method)
+    assert tuple(m.value for m in Method) == METHODS
 
 
 def test_bad_spec_file(tmp_path, capsys):

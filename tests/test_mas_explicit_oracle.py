@@ -37,8 +37,9 @@ import pytest
 from mas_bdd.io.spec import load_spec
 from mas_bdd.mas import Result, pair_terms, synthesize
 from mas_bdd.mas.barrier import BarrierError
-from mas_bdd.mas.setup import solve_tasks
+from mas_bdd.mas.setup import ProblemError, solve_tasks
 from mas_bdd.sim import simulate
+from mas_bdd.sim.plots import _copies, _unwound
 
 TOL = 1e-9
 WAIT, DONE, DEAD = 0, 1, 2  # monitor of "F t & G !obs": target pending, reached, failed
@@ -663,11 +664,74 @@ def test_ring_closed_loop_measures_round_the_seam(runs, method):
         gap[:, 0] = np.minimum(gap[:, 0], v.size - gap[:, 0])
         assert sim.min_distance == pytest.approx(gap.max(axis=1).min())
         assert sim.min_distance >= v.distance
+    # the plots draw the ring wrapped into its period, broken where a path crosses the seam
+    grid = run.result.problem.agents[0].grid
+    for i in range(2):
+        drawn = _unwound(grid, (0, 1), sim.states[:, i, :2])
+        kept = drawn[~np.isnan(drawn[:, 0])]
+        assert len(kept) == len(sim.states)
+        assert ((kept[:, 0] >= -0.5) & (kept[:, 0] < v.size - 0.5)).all()
+        assert np.nanmax(np.abs(np.diff(drawn[:, 0]))) <= 1 + TOL  # one cell per step
+    assert _copies(grid, 0, 3.6 + 10) == pytest.approx([3.6, 3.6 - v.size])
     # from the target's copy one turn on, agent 1 has reached: the regions wrap as well
     a1 = run.result.problem.agents[0]
     t1 = next(r for r in a1.regions if r.name == "t1")
     assert a1.regions_at(np.array([0.2 + v.size, 4.0]))["t1"]
     assert not t1.contains(np.array([0.2 + v.size, 4.0]))  # a plain box does not
+
+
+RING_OF_TWO_GRIDS = """
+name = "ring-two-grids"
+[arena]
+lower = [0.0, 0.0]
+upper = [0.9, 0.4]
+eta = [0.1, 0.1]
+inputs = [[0.1, 0], [-0.1, 0], [0, 0]]
+dynamics = "single_integrator"
+periodic = [true, false]
+[regions]
+t1 = [[0.45, 0.55], [-0.05, 0.45]]
+t2 = [[0.0, 0.1], [-0.05, 0.45]]
+[[agents]]
+name = "a"
+initial = [0.0, 0.0]
+task = "F t1"
+[[agents]]
+name = "b"
+lower = [0.05, 0.0]
+upper = [0.95, 0.4]
+initial = [0.55, 0.4]
+task = "F t2"
+[barrier]
+distance = 0.05
+lipschitz = 1
+gamma = 0.5
+pairs = "all"
+"""
+
+
+def test_ring_of_two_grids_has_one_period(tmp_path):
+    """Two agents' grids, shifted half a cell, on one ring: their periods (each its
+    cells' span) differ by float noise, and the barrier takes them as one."""
+    path = tmp_path / "ring.toml"
+    path.write_text(RING_OF_TWO_GRIDS)
+    problem = load_spec(path)
+    a, b = (ag.grid.periodic[0] for ag in problem.agents)
+    assert a != b and abs(a - b) < 1e-12  # the noise this is about
+    r = synthesize(problem, "proposed")
+    assert r.realizable, r.message
+    sim = simulate(r)
+    assert all(sim.reached.values()) and sim.min_distance >= 0.05
+
+
+def test_start_in_the_wrapped_part_of_an_obstacle(tmp_path):
+    """(0, 2) lies in the copy one turn back of the wall's box, which crosses the seam."""
+    v = replace(BY_NAME["ring-seam"], starts=((0, 2), (3, 4)))
+    path = tmp_path / "ring.toml"
+    path.write_text(v.toml())
+    with pytest.raises(ProblemError, match="lies in region 'o'") as e:
+        synthesize(load_spec(path), "proposed")
+    assert e.value.field == "initial"
 
 
 def test_barrier_needs_equal_periods(runs):

@@ -49,11 +49,14 @@ class _PairDistance:
         self.axes = []
         values: set[float] = set()
         for di, dj in zip(pi, pj, strict=True):
-            period = mi.grid.periodic[di]
-            if period != mj.grid.periodic[dj]:
+            period, other = mi.grid.periodic[di], mj.grid.periodic[dj]
+            # a grid's period may differ from its cells' span by float noise (Grid's check)
+            tol = 1e-6 * min(mi.grid.eta[di], mj.grid.eta[dj])
+            if (period is None) != (other is None) or (
+                    period is not None and abs(period - other) > tol):
                 raise BarrierError(f"position dimensions {di} and {dj} of the barrier's agents "
                                    f"have different periods ({period} and "
-                                   f"{mj.grid.periodic[dj]}), so their distance is undefined")
+                                   f"{other}), so their distance is undefined")
             ci = mi.grid.lower[di] + np.arange(mi.grid.shape[di]) * mi.grid.eta[di]
             cj = mj.grid.lower[dj] + np.arange(mj.grid.shape[dj]) * mj.grid.eta[dj]
             diff = wrapped_gap(ci[:, None] - cj[None, :], period)

@@ -16,6 +16,7 @@ import numpy as np
 
 from mas_bdd.abstraction.grid import wrapped_gap
 from mas_bdd.mas import Problem, Result
+from mas_bdd.mas.problem import PairBarrier
 from mas_bdd.sim.refined import OutsideGrid, RefinedController
 from mas_bdd.synthesis.product import good_states
 
@@ -62,17 +63,15 @@ def _stack(states: list[list[np.ndarray]]) -> np.ndarray:
     return out
 
 
-def _min_pair_distance(problem: Problem, states: list[np.ndarray]) -> float:
-    agents = problem.agents
-    index = {a.name: i for i, a in enumerate(agents)}
-    best = np.inf
-    for b in problem.barriers:
-        i, j = index[b.first], index[b.second]
-        dims = list(zip(agents[i].position_dims, agents[j].position_dims, strict=True))
-        gaps = [wrapped_gap(np.array([s[i][di] - s[j][dj] for s in states]),
-                            agents[i].grid.periodic[di]) for di, dj in dims]
-        best = min(best, float(np.max(gaps, axis=0).min()))
-    return float(best)
+def pair_distance(problem: Problem, barrier: PairBarrier, states: np.ndarray) -> np.ndarray:
+    """The ∞-distance of a barrier's two agents at every instant of ``states``
+    (``Simulation.states``), the shorter way round on periodic position dimensions."""
+    index = {a.name: i for i, a in enumerate(problem.agents)}
+    i, j = index[barrier.first], index[barrier.second]
+    ai, aj = problem.agents[i], problem.agents[j]
+    gaps = [wrapped_gap(states[:, i, di] - states[:, j, dj], ai.grid.periodic[di])
+            for di, dj in zip(ai.position_dims, aj.position_dims, strict=True)]
+    return np.max(gaps, axis=0)
 
 
 MAX_STEPS = 1000  # SCOTS's maze takes about 250 steps; a run stops soon after all reach
@@ -132,14 +131,16 @@ def simulate_refined(problem: Problem, controller: RefinedController,
         states.append(list(x))
         inputs.append(choice)
         memory.append(list(q))
+    stacked = _stack(states)
     return Simulation(
         agents=tuple(a.name for a in agents),
-        states=_stack(states),
+        states=stacked,
         inputs=np.array(inputs, dtype=np.int64).reshape(-1, len(agents)),
         memory=np.array(memory, dtype=np.int64),
         reached={a.name: r for a, r in zip(agents, reached, strict=True)},
         obstacle_hits=int(hits),
-        min_distance=_min_pair_distance(problem, states) if problem.barriers else np.inf,
+        min_distance=min((float(pair_distance(problem, b, stacked).min())
+                          for b in problem.barriers), default=np.inf),
         visits={a.name: {r.name: int(sum(r.contains(s[i], a.grid.periodic) for s in states))
                    for r in a.regions}
                 for i, a in enumerate(agents)},

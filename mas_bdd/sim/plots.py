@@ -6,12 +6,14 @@ matplotlib is optional (the ``plot`` extra); :func:`available` tells whether it 
 from __future__ import annotations
 
 import importlib.util
+import itertools
 from pathlib import Path
 
 import numpy as np
 
+from mas_bdd.abstraction import Grid
 from mas_bdd.mas import Problem
-from mas_bdd.sim.closed_loop import Simulation
+from mas_bdd.sim.closed_loop import Simulation, pair_distance
 
 
 def available() -> bool:
@@ -25,6 +27,29 @@ def _pyplot():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def _copies(grid: Grid, d: int, lo: float) -> list[float]:
+    """Where to draw a region's lower edge on dimension ``d``: as given, or on a periodic
+    dimension at its copy in the grid's period and the copy one period before."""
+    period = grid.periodic[d]
+    if period is None:
+        return [lo]
+    first = grid.edge[d] + np.mod(lo - grid.edge[d], period)
+    return [first, first - period]
+
+
+def _unwound(grid: Grid, dims: tuple[int, ...], p: np.ndarray) -> np.ndarray:
+    """Positions wrapped into the grid's period on periodic dimensions, with a break
+    (NaN) wherever a step crosses the seam."""
+    p = np.array(p, dtype=float)
+    cross = np.zeros(len(p), dtype=bool)
+    for k, d in enumerate(dims):
+        period = grid.periodic[d]
+        if period is not None:
+            p[:, k] = grid.edge[d] + np.mod(p[:, k] - grid.edge[d], period)
+            cross[1:] |= np.abs(np.diff(p[:, k])) > period / 2
+    return np.insert(p, np.nonzero(cross)[0], np.nan, axis=0)
 
 
 def plot_trajectories(problem: Problem, sim: Simulation, path: Path, avoided: set[str]) -> None:
@@ -42,12 +67,15 @@ def plot_trajectories(problem: Problem, sim: Simulation, path: Path, avoided: se
             if r.name in seen:
                 continue
             seen.add(r.name)
-            ax.add_patch(plt.Rectangle((r.lo[0], r.lo[1]), r.hi[0] - r.lo[0], r.hi[1] - r.lo[1],
-                                       alpha=0.3, color="grey" if r.name in avoided else "green"))
-            ax.annotate(r.name, ((r.lo[0] + r.hi[0]) / 2, (r.lo[1] + r.hi[1]) / 2),
-                        ha="center", va="center")
+            w, h = r.hi[0] - r.lo[0], r.hi[1] - r.lo[1]
+            for x0, y0 in itertools.product(*(_copies(g, d, lo)
+                                              for d, lo in zip((dx, dy), r.lo, strict=True))):
+                ax.add_patch(plt.Rectangle((x0, y0), w, h, alpha=0.3,
+                                           color="grey" if r.name in avoided else "green"))
+                ax.annotate(r.name, (x0 + w / 2, y0 + h / 2), ha="center", va="center",
+                            annotation_clip=True)
     for i, a in enumerate(problem.agents):
-        p = sim.states[:, i][:, list(a.position_dims[:2])]
+        p = _unwound(a.grid, a.position_dims[:2], sim.states[:, i][:, list(a.position_dims[:2])])
         ax.plot(p[:, 0], p[:, 1], "o-", label=a.name, markersize=3)
     ax.set_aspect("equal")
     ax.legend()
@@ -60,12 +88,8 @@ def plot_distances(problem: Problem, sim: Simulation, path: Path) -> None:
     """Pairwise ∞-distances over time, with the required distance as a line."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 4))
-    index = {a.name: i for i, a in enumerate(problem.agents)}
     for b in problem.barriers:
-        i, j = index[b.first], index[b.second]
-        pi = sim.states[:, i][:, list(problem.agents[i].position_dims)]
-        pj = sim.states[:, j][:, list(problem.agents[j].position_dims)]
-        ax.plot(np.max(np.abs(pi - pj), axis=1), label=f"{b.first}–{b.second}")
+        ax.plot(pair_distance(problem, b, sim.states), label=f"{b.first}–{b.second}")
         ax.axhline(b.distance, color="grey", linestyle="--")
     ax.set_xlabel("step")
     ax.set_ylabel("∞-distance")
