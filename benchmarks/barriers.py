@@ -121,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
                       flush=True)
             rows.append(row)
     data = {"command": "python benchmarks/barriers.py " + " ".join(argv or sys.argv[1:]),
-            "machine": machine_info(), "timeout": args.timeout, "rows": rows}
+            "machine": machine_info(ROOT), "timeout": args.timeout, "rows": rows}
     for path in write_results(args.out, "barriers", data, markdown(data)):
         print(path)
     return 0
