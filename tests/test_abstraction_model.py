@@ -396,6 +396,16 @@ def test_outer_includes_the_cell_whose_lower_edge_the_region_touches():
     assert cell_mask(grid, region, Approximation.OUTER).tolist() == [True, True, True, False]
 
 
+def test_outer_takes_the_cell_the_quantiser_puts_the_upper_end_in():
+    """An upper end exactly one snap band below an edge lies in the next cell for the
+    quantiser; the outer approximation must take that cell too (float noise decides)."""
+    grid = Grid((0.0,), (1.0,), (0.25,))
+    region = Region("r", (0.0,), (0.62499999975,), (0,))
+    (cell,) = grid.cell_of(np.array([region.hi]))
+    assert cell[0] == 3
+    assert cell_mask(grid, region, Approximation.OUTER)[3]
+
+
 def test_atom_labels_polarity():
     grid = Grid((0.0, 0.0), (3.0, 3.0), (1.0, 1.0))
     # aligned with cell edges and reaching the far edge of the grid: a union of cells

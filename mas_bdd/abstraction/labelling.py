@@ -18,7 +18,7 @@ from enum import Enum
 
 import numpy as np
 
-from mas_bdd.abstraction.grid import Grid, snap
+from mas_bdd.abstraction.grid import Grid, quantise, snap
 
 
 class Approximation(Enum):
@@ -77,7 +77,10 @@ def cell_mask(grid: Grid, region: Region, how: Approximation) -> np.ndarray:
         e = grid.eta[d]
         k = np.arange(grid.shape[d])
         # cell k spans [edge + k e, edge + (k+1) e) in cell units [k, k+1)
-        a, b = snap((np.array([region.lo[axis], region.hi[axis]]) - grid.edge[d]) / e)
+        raw = (np.array([region.lo[axis], region.hi[axis]]) - grid.edge[d]) / e
+        a, b = snap(raw)
+        if how is Approximation.OUTER:  # hi's own cell as the quantiser sees it
+            b = max(b, float(quantise(raw[1])))
         n = grid.shape[d]
         if grid.periodic[d] is None:
             ok = _covered(k, a, b, how)
