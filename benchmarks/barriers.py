@@ -4,9 +4,9 @@ On ``mas-bdd gen ring-swap --agents N`` (N = 2 … 6 by default), each in a fres
 with a time cap, for both BDD variable orders: the BDD nodes of the joint safe set
 ``Ŝ = ∧ Ŝ_ij`` over all pairs, and of the kept pairs ``∧ keep_ij`` (the proposed
 method's pruning, over the joint state and input) when conjoined into one BDD, with the
-time each took.  Every controller's domain lies in Ŝ, and the proposed method's step 3
-works on (x, u) sets inside the kept pairs, so these sizes bound from below what the
-joint fixpoints handle at each N.
+time each took.  These are the terms the joint fixpoints cut every iterate by: the
+global game's safe set is Ŝ, and the proposed method's allowed inputs conjoin the kept
+pairs with the local controllers (``Game.allowed``).
 
 Writes ``<out>/barriers.json`` and ``<out>/barriers.md``.
 

@@ -406,6 +406,25 @@ def test_outer_takes_the_cell_the_quantiser_puts_the_upper_end_in():
     assert cell_mask(grid, region, Approximation.OUTER)[3]
 
 
+def test_inner_starts_above_a_lower_end_just_above_an_edge():
+    """1e-10 of a cell above an edge: the edge point is in the cell and outside the box."""
+    grid = Grid((0.0,), (1.0,), (0.25,))
+    region = Region("r", (0.375 + 1e-10,), (0.9,), (0,))
+    assert grid.cell_of(np.array([[0.375]]))[0, 0] == 2 and not region.contains(np.array([0.375]))
+    assert cell_mask(grid, region, Approximation.INNER).tolist() == [False, False, False, True,
+                                                                     False]
+
+
+def test_outer_covers_a_copy_one_period_away_despite_float_noise():
+    """The copy one period back lands in one more cell by float noise of 1e-15 cells."""
+    grid = Grid((0.0,), (0.9,), (0.1,), periodic=(1.0,))
+    region = Region("r", (-0.8499999999000001,), (-0.7500000001001002,), (0,))
+    outer = cell_mask(grid, region, Approximation.OUTER)
+    for j in range(-3, 4):
+        pts = np.linspace(region.lo[0], region.hi[0], 101)[:, None] + j * 1.0
+        assert outer[grid.cell_of(pts)[:, 0]].all(), j
+
+
 def test_atom_labels_polarity():
     grid = Grid((0.0, 0.0), (3.0, 3.0), (1.0, 1.0))
     # aligned with cell edges and reaching the far edge of the grid: a union of cells

@@ -163,3 +163,23 @@ def test_unrealisable_result_cannot_be_simulated(tmp_path):
     assert not r.realizable
     with pytest.raises(ValueError, match="unrealisable"):
         simulate(r)
+
+
+def test_trajectory_plot_of_three_position_dimensions(tmp_path):
+    """The plot draws the first two of an agent's position dimensions, whatever their
+    number (regions there have one interval per position dimension)."""
+    pytest.importorskip("matplotlib")
+    from types import SimpleNamespace
+
+    from mas_bdd.abstraction import Grid, Region, single_integrator
+    from mas_bdd.mas import Agent, Problem
+    from mas_bdd.sim.plots import plot_trajectories
+
+    grid = Grid((0.0, 0.0, 0.0), (3.0, 3.0, 3.0), (1.0, 1.0, 1.0))
+    goal = Region("goal", (1.0, 1.0, 1.0), (2.0, 2.0, 2.0), (0, 1, 2))
+    agent = Agent("a", grid, np.eye(3), single_integrator(3), "F goal", (goal,),
+                  (0.0, 0.0, 0.0), (0, 1, 2))
+    sim = SimpleNamespace(states=np.zeros((3, 1, 3)))
+    path = tmp_path / "t.png"
+    plot_trajectories(Problem("p", (agent,)), sim, path, set())
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

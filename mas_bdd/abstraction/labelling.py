@@ -18,7 +18,9 @@ from enum import Enum
 
 import numpy as np
 
-from mas_bdd.abstraction.grid import Grid, quantise, snap
+from mas_bdd.abstraction.grid import NOISE, Grid, quantise, snap
+
+SLACK = 1e-10  # cells: float noise of a box's copies whole periods away stays below it
 
 
 class Approximation(Enum):
@@ -77,10 +79,14 @@ def cell_mask(grid: Grid, region: Region, how: Approximation) -> np.ndarray:
         e = grid.eta[d]
         k = np.arange(grid.shape[d])
         # cell k spans [edge + k e, edge + (k+1) e) in cell units [k, k+1)
-        raw = (np.array([region.lo[axis], region.hi[axis]]) - grid.edge[d]) / e
-        a, b = snap(raw)
-        if how is Approximation.OUTER:  # hi's own cell as the quantiser sees it
-            b = max(b, float(quantise(raw[1])))
+        lo, hi = (np.array([region.lo[axis], region.hi[axis]]) - grid.edge[d]) / e
+        if how is Approximation.OUTER:
+            # the cells the quantiser puts some point within SLACK of the box in
+            a, b = float(quantise(lo - SLACK)), float(quantise(hi + SLACK))
+        else:
+            # a lower end just above an edge stays above it: the quantiser puts the edge
+            # into the cell; just below, a point counts as on the edge (grid.quantise)
+            a, b = max(float(snap(lo)), float(snap(lo, NOISE))), float(snap(hi))
         n = grid.shape[d]
         if grid.periodic[d] is None:
             ok = _covered(k, a, b, how)

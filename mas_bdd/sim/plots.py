@@ -61,15 +61,24 @@ def plot_trajectories(problem: Problem, sim: Simulation, path: Path, avoided: se
     dx, dy = first.position_dims[:2]
     ax.set_xlim(g.edge[dx], g.edge[dx] + g.shape[dx] * g.eta[dx])
     ax.set_ylim(g.edge[dy], g.edge[dy] + g.shape[dy] * g.eta[dy])
+    limits = (ax.get_xlim(), ax.get_ylim())
     seen = set()
     for a in problem.agents:
         for r in a.regions:
             if r.name in seen:
                 continue
             seen.add(r.name)
-            w, h = r.hi[0] - r.lo[0], r.hi[1] - r.lo[1]
-            for x0, y0 in itertools.product(*(_copies(g, d, lo)
-                                              for d, lo in zip((dx, dy), r.lo, strict=True))):
+            starts, sizes = [], []  # per plotted axis: where to draw, and the extent
+            for d, (low, high) in zip(a.position_dims[:2], limits, strict=True):
+                if d in r.dims:
+                    k = r.dims.index(d)
+                    starts.append(_copies(a.grid, d, r.lo[k]))
+                    sizes.append(r.hi[k] - r.lo[k])
+                else:  # the region does not constrain this axis
+                    starts.append([low])
+                    sizes.append(high - low)
+            w, h = sizes
+            for x0, y0 in itertools.product(*starts):
                 ax.add_patch(plt.Rectangle((x0, y0), w, h, alpha=0.3,
                                            color="grey" if r.name in avoided else "green"))
                 ax.annotate(r.name, (x0 + w / 2, y0 + h / 2), ha="center", va="center",
