@@ -76,10 +76,10 @@ class Controller:
         missing = [v.name for v in self.state if v not in state]
         if missing:
             raise ValueError(f"state is missing values for {missing}")
-        found: set[tuple[int, ...]] = set()
+        here = self.ctx.false  # the parts' inputs at the state, read out once
         for part in self.parts:
-            found.update(self.ctx.values(self.ctx.restrict(part, state), list(self.inputs)))
-        return sorted(found)
+            here |= self.ctx.restrict(part, state)
+        return sorted(self.ctx.values(here, list(self.inputs)))
 
     def contains(self, other: Controller) -> bool:
         """Whether every (state, input) pair of ``other`` is allowed here."""
