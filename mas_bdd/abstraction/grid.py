@@ -13,6 +13,7 @@ import numpy as np
 
 SNAP = 1e-9  # band (in cells) below an edge that the quantiser counts as on the edge
 NOISE = 1e-12  # float noise (in cells) cleaned off computed positions
+PERIOD_TOL = 1e-6  # cells: how far a period may lie from its cells' span
 
 
 def snap(cells: np.ndarray, tol: float = SNAP) -> np.ndarray:
@@ -94,7 +95,7 @@ class Grid:
             if not np.isfinite(p) or p <= 0:
                 raise ValueError(f"grid dimension {d}: the period must be a positive number, "
                                  f"got {p}")
-            if abs(span - p) > 1e-6 * self.eta[d]:
+            if abs(span - p) > PERIOD_TOL * self.eta[d]:
                 raise ValueError(
                     f"grid dimension {d}: the cells cover upper - lower + eta = {span!r}, "
                     f"not one period {p!r}"

@@ -56,7 +56,7 @@ class Region:
         lo, hi = np.asarray(self.lo), np.asarray(self.hi)
         if periods is not None:
             for axis, d in enumerate(self.dims):
-                period = periods[d] if d < len(periods) else None
+                period = periods[d]
                 if period is not None:
                     shift = np.floor((p[..., axis] - lo[axis]) / period) * period
                     p[..., axis] -= shift  # the copy at or just above lo

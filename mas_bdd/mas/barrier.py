@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mas_bdd.abstraction import SymbolicModel
-from mas_bdd.abstraction.grid import wrapped_gap
+from mas_bdd.abstraction.grid import PERIOD_TOL, wrapped_gap
 from mas_bdd.mas.problem import Alpha, PairBarrier
 from mas_bdd.symbolic import BDDNode
 
@@ -50,8 +50,8 @@ class _PairDistance:
         values: set[float] = set()
         for di, dj in zip(pi, pj, strict=True):
             period, other = mi.grid.periodic[di], mj.grid.periodic[dj]
-            # a grid's period may differ from its cells' span by float noise (Grid's check)
-            tol = 1e-6 * min(mi.grid.eta[di], mj.grid.eta[dj])
+            # a grid's period may differ from its cells' span as much as Grid allows
+            tol = PERIOD_TOL * min(mi.grid.eta[di], mj.grid.eta[dj])
             if (period is None) != (other is None) or (
                     period is not None and abs(period - other) > tol):
                 raise BarrierError(f"position dimensions {di} and {dj} of the barrier's agents "
