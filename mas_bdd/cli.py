@@ -45,6 +45,7 @@ from mas_bdd.ltl import Formula, LTLSyntaxError, Polarity, ap_polarities, parse
 from mas_bdd.mas import (
     STEPS,
     BarrierError,
+    Condition,
     Layout,
     Method,
     Problem,
@@ -56,6 +57,9 @@ from mas_bdd.sim import SimulationError, plots, simulate
 from mas_bdd.sim.closed_loop import simulate_refined
 from mas_bdd.synthesis import ControllerKind
 from mas_bdd.translate import BACKENDS, TranslationError, translate
+
+METHOD_GROUPS = {"both": [Method.PROPOSED, Method.MONOLITHIC], "all": list(Method)}
+"""``--method`` words that run several methods one after another."""
 
 # What synthesis raises for input it cannot use (as opposed to an unrealisable task,
 # which is a result) is a ProblemError naming the agent and field; spec_error() turns it
@@ -105,11 +109,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         problem = load_spec(args.spec, gamma=args.gamma, eta=args.eta)
     except SpecError as e:
         return _fail(str(e), 2)
-    methods = [Method.PROPOSED, Method.MONOLITHIC] if args.method == "both" else [
-        Method(args.method)]
+    methods = METHOD_GROUPS.get(args.method) or [Method(args.method)]
     if args.save_controller and len(methods) > 1:
-        return _fail("--save-controller saves one controller; choose --method proposed or "
-                     "monolithic", 2)
+        return _fail("--save-controller saves one controller; choose --method proposed, "
+                     "monolithic or sequential", 2)
     out = Path(args.out) if args.out else Path("results") / problem.name
     if out.exists() and not out.is_dir():
         return _fail(f"--out {out}: exists and is not a folder", 2)
@@ -121,7 +124,8 @@ def cmd_run(args: argparse.Namespace) -> int:
                     result = synthesize(problem, method, ControllerKind(args.local),
                                         layout=args.layout, progress=bar.report,
                                         max_memory=args.memory, workers=args.workers,
-                                        reordering=args.reorder)
+                                        reordering=args.reorder, condition=args.condition,
+                                        tries=args.tries)
             except ProblemError as e:
                 return _fail(str(spec_error(args.spec, problem, e)), 2)
             if args.save_controller and result.realizable:
@@ -136,6 +140,11 @@ def cmd_run(args: argparse.Namespace) -> int:
                 status = 3
                 cap = "" if args.memory is None else f" (--memory {args.memory / 2**30:g} GiB)"
                 _fail(f"{args.spec}: {method.value} method: {result.message}{cap}", 3)
+            elif not result.realizable and method is Method.SEQUENTIAL:
+                status = 1
+                _fail(f"{args.spec}: sequential method: no plan — {result.message}; the "
+                      "method is incomplete, a joint method may still find a controller"
+                      f"{_hint(problem)}", 1)
             elif not result.realizable:
                 status = 1
                 _fail(f"{args.spec}: {method.value} method: unrealisable — the domain became "
@@ -154,6 +163,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         return _fail(f"--out {out}: cannot write {where}: {e.strerror or e}", 2)
     print(_table(rows))
     for r in rows:
+        if r.get("sequential"):
+            o = r["sequential"]
+            print(f"sequential ({o['condition']}): planned in the order {', '.join(o['order'])}"
+                  f" ({len(o['orders_tried'])} order(s) tried)")
         if r["simulation"]:
             s = r["simulation"]
             print(_sim_line(r["method"], s["reached"], s["obstacle_hits"], s["visits"]))
@@ -370,15 +383,29 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="synthesise, simulate and report on a spec file")
     run.add_argument("spec")
-    run.add_argument("--method", choices=["proposed", "monolithic", "both"], default="proposed")
+    run.add_argument("--method", choices=[*(m.value for m in Method), *METHOD_GROUPS],
+                     default="proposed",
+                     help="proposed (the paper's three steps, default), monolithic, "
+                     "sequential (agents one by one against the tubes of those before: "
+                     "many agents, from the initial states, incomplete), both (the two "
+                     "joint methods) or all three")
+    run.add_argument("--condition", choices=[c.value for c in Condition], default="keep",
+                     help="sequential method: what a pair of agents must meet, the barrier's "
+                     "safe set and the CBF condition on every pair of moves (keep, default) "
+                     "or the safe set alone (safe-set)")
+    run.add_argument("--tries", type=_count, default=None, metavar="N",
+                     help="sequential method: how many times an agent without a strategy "
+                     "may move ahead of the agent blocking it (default: the number of "
+                     "agents)")
     run.add_argument("--gamma", type=_gamma, default=None,
                      help="override the spec's barrier.gamma (in (0, 1))")
     run.add_argument("--local", choices=[k.value for k in ControllerKind], default="permissive",
                      help="kind of local controller in step 1")
     _eta_option(run)
-    run.add_argument("--layout", choices=[k.value for k in Layout], default="agents",
-                     help="BDD variable order: one block per agent (default), or all agents' "
-                     "positions interleaved bit by bit (small distance comparators)")
+    run.add_argument("--layout", choices=[k.value for k in Layout], default=None,
+                     help="BDD variable order: one block per agent (the joint methods' "
+                     "default), or all agents' positions interleaved bit by bit (small "
+                     "distance comparators; the sequential method's default)")
     run.add_argument("--reorder", action="store_true",
                      help="let CUDD reorder the BDD variables dynamically (sifting)")
     run.add_argument("--out", default=None, help="output folder (default results/<name>/)")

@@ -181,7 +181,7 @@ def test_cli_rejects_saving_two_controllers(capsys, tmp_path):
                        tmp_path / "c.mbc")
     assert (rc, out) == (2, "")
     assert err == ("mas-bdd: --save-controller saves one controller; choose --method "
-                   "proposed or monolithic\n")
+                   "proposed, monolithic or sequential\n")
 
 
 def test_cli_rejects_a_controller_of_another_spec(capsys, saved, tmp_path):

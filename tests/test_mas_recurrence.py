@@ -37,7 +37,10 @@ def test_patrols_beside_other_agents(name, method):
     result = synthesize(problem, method)
     assert result.realizable, result.message
     counters = sum(t.task is TaskClass.BUCHI for t in conjuncts(result))
-    assert (result.memory is not None) == (counters >= 2)
+    # the joint methods join two recurrences by a counter; the sequential method's
+    # memory is its clock, whatever the tasks
+    clock = method is Method.SEQUENTIAL
+    assert (result.memory is not None) == (clock or counters >= 2)
     if result.memory is not None:
         assert result.memory.var in result.controller.state
     for seed in range(2):

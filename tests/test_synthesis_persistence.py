@@ -55,7 +55,7 @@ def test_single_agent_persistence_equals_buchi(task):
 
 def test_composed_paper_arena_persistence_equals_buchi():
     problem = load_spec(SPECS / "paper-2-agents.toml")
-    for method in Method:
+    for method in (Method.PROPOSED, Method.MONOLITHIC):  # the joint methods' games
         result = synthesize(problem, method)
         game = result.game
         accepting = result.ctx.true

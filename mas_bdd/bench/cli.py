@@ -16,6 +16,7 @@ from typing import Any
 
 from mas_bdd.bench.executors import EXECUTORS, ExecutorError, default_workers, open_executor
 from mas_bdd.bench.grid import (
+    JOINT,
     LAYOUTS,
     METHODS,
     BenchError,
@@ -64,8 +65,8 @@ def add_bench_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
                    help=f"also a generated family ({', '.join(sorted(FAMILIES))}) ...")
     p.add_argument("--agents", type=_agents, nargs="+", default=None, metavar="N",
                    help="... for these numbers of agents")
-    p.add_argument("--methods", nargs="+", choices=METHODS, default=list(METHODS),
-                   help="methods (default: both)")
+    p.add_argument("--methods", nargs="+", choices=METHODS, default=list(JOINT),
+                   help="methods (default: the joint ones, proposed and monolithic)")
     p.add_argument("--gammas", type=_gamma, nargs="+", default=None, metavar="G",
                    help="values of the barrier's γ in (0, 1) (default: each spec's own)")
     p.add_argument("--etas", type=_eta, nargs="+", default=None, metavar="E",

@@ -13,7 +13,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-METHODS = ("proposed", "monolithic")
+METHODS = ("proposed", "monolithic", "sequential")
+JOINT = METHODS[:2]  # the methods that solve one game over all agents
 
 
 class BenchError(ValueError):

@@ -123,7 +123,7 @@ def execute(task: dict[str, Any], tracker: Tracker, memory: int | None = None
     tracker.enter("measure")
     c = result.controller
     out.update(size=c.size(), domain=c.domain_size(), bdd_nodes=c.bdd_nodes,
-               safety_size=result.safety_controller().size())
+               safety_size=None if result.game is None else result.safety_controller().size())
     if task["simulate"]:
         tracker.enter("simulate")
         t = time.perf_counter()

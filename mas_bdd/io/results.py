@@ -36,6 +36,14 @@ def summary(result: Result, sim: Simulation | None, spec: str) -> dict[str, Any]
         },
         "backend": result.ctx.backend_name,
     }
+    if result.ordering is not None:
+        o = result.ordering
+        out["sequential"] = {
+            "condition": o.condition.value, "order": list(o.order),
+            "orders_tried": [list(t) for t in o.tried],
+            "plans": [{"agent": p.name, "prefix": p.prefix, "period": p.period,
+                       "clock": p.clock, "widest_tube": p.widest} for p in o.plans],
+        }
     if not result.realizable:
         out["failed_step"] = result.failed_step
         out["message"] = result.message

@@ -5,8 +5,9 @@ and ``upper`` cell centres, ``eta``, ``inputs``, ``dynamics``, ``position_dims``
 ``[regions]`` mapping names to boxes ``[[lo, hi], …]`` (one pair per position dimension),
 one ``[[agents]]`` table per agent (``name``, ``initial``, the task — an LTL ``task`` or
 an ``automaton`` file in HOA, relative to the spec file — and any arena field to
-override) and an optional ``[barrier]`` (``distance``, ``lipschitz``, ``gamma``,
-``pairs`` = "all" or a list of name pairs).  ``eta`` is a list with one positive width
+override), an optional ``[barrier]`` (``distance``, ``lipschitz``, ``gamma``,
+``pairs`` = "all" or a list of name pairs) and an optional ``priority`` (the sequential
+method's planning order: every agent's name once).  ``eta`` is a list with one positive width
 per dimension, or one positive number for all of them.
 
 :func:`load_spec` checks everything that can be checked without building an abstraction.
@@ -48,6 +49,7 @@ from mas_bdd.abstraction import (
 from mas_bdd.automata import Automaton, AutomatonError, HOAError, for_games, from_hoa
 from mas_bdd.ltl import LTLSyntaxError, parse
 from mas_bdd.mas import Agent, PairBarrier, Problem, ProblemError, all_pairs
+from mas_bdd.mas.problem import check_priority
 
 
 class SpecError(ValueError):
@@ -59,7 +61,7 @@ class SpecError(ValueError):
         super().__init__(f"{where}: {message}")
 
 
-TOP = {"name", "description", "arena", "regions", "agents", "barrier"}
+TOP = {"name", "description", "arena", "regions", "agents", "barrier", "priority"}
 ARENA = {"lower", "upper", "eta", "inputs", "dynamics", "position_dims", "periodic"}
 AGENT = ARENA | {"name", "initial", "task", "automaton"}
 BARRIER = {"distance", "lipschitz", "gamma", "pairs"}
@@ -514,7 +516,21 @@ def load_spec(path: str | Path, gamma: float | None = None,
         if isinstance(gamma, bool) or not isinstance(gamma, int | float) or not 0 < gamma < 1:
             raise ValueError(f"the gamma override must lie in (0, 1), got {gamma!r}")
         spec_gamma = float(gamma)
-    return Problem(name, tuple(agents), barriers, spec_gamma, alpha)
+    priority = _priority(r, raw.get("priority"), names)
+    return Problem(name, tuple(agents), barriers, spec_gamma, alpha, priority)
+
+
+def _priority(r: _Reader, raw: Any, names: list[str]) -> tuple[str, ...] | None:
+    """The sequential method's planning order: every agent's name once."""
+    if raw is None:
+        return None
+    if not isinstance(raw, list) or not all(isinstance(n, str) for n in raw):
+        raise r.fail("priority", f"expected a list of agent names, got {_show(raw)}")
+    try:
+        check_priority(raw, names)
+    except ValueError as e:
+        raise r.fail("priority", str(e)) from None
+    return tuple(raw)
 
 
 def spec_error(path: str | Path, problem: Problem, error: ProblemError) -> SpecError:

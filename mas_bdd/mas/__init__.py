@@ -1,16 +1,20 @@
 """Multi-agent synthesis: problems, barrier pruning, the three-step pipeline."""
 
 from mas_bdd.mas.barrier import BarrierError, PairTerms, pair_terms
-from mas_bdd.mas.pipeline import Method, Result, synthesize
+from mas_bdd.mas.pipeline import synthesize
 from mas_bdd.mas.problem import Agent, PairBarrier, Problem, all_pairs
+from mas_bdd.mas.result import AgentPlan, Condition, Method, Ordering, Result
 from mas_bdd.mas.setup import STEPS, Layout, ProblemError
 
 __all__ = [
     "STEPS",
     "Agent",
+    "AgentPlan",
+    "Condition",
     "BarrierError",
     "Layout",
     "Method",
+    "Ordering",
     "PairBarrier",
     "PairTerms",
     "Problem",

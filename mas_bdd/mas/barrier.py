@@ -12,6 +12,7 @@ of all agents).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,6 +21,7 @@ from mas_bdd.abstraction import SymbolicModel
 from mas_bdd.abstraction.grid import PERIOD_TOL, wrapped_gap
 from mas_bdd.mas.problem import Alpha, PairBarrier
 from mas_bdd.symbolic import BDDNode
+from mas_bdd.symbolic.context import Diagram
 
 TOL = 1e-9
 
@@ -37,16 +39,19 @@ class PairTerms:
     keep: BDDNode  # over x_i, x_j, u_i, u_j: every successor meets the condition
 
 
-class _PairDistance:
-    """Comparators on the ∞-distance of two agents' cell centres."""
+class PairDistance:
+    """Comparators on the ∞-distance of two agents' cell centres (``values``: the
+    distances that occur).  Each coordinate's gaps become one multi-terminal diagram
+    over the two agents' variables (pre and post), so every comparator is a cheap
+    reduction of those diagrams."""
 
     def __init__(self, mi: SymbolicModel, pi: tuple[int, ...], mj: SymbolicModel,
                  pj: tuple[int, ...]) -> None:
         if len(pi) != len(pj):
             raise BarrierError("the two agents of a barrier need the same number of position "
                                "dimensions")
-        self.ctx = mi.ctx
-        self.axes = []
+        self.ctx = ctx = mi.ctx
+        self.axes: list[tuple[np.ndarray, Diagram, Diagram]] = []
         values: set[float] = set()
         for di, dj in zip(pi, pj, strict=True):
             period, other = mi.grid.periodic[di], mj.grid.periodic[dj]
@@ -60,23 +65,40 @@ class _PairDistance:
             ci = mi.grid.lower[di] + np.arange(mi.grid.shape[di]) * mi.grid.eta[di]
             cj = mj.grid.lower[dj] + np.arange(mj.grid.shape[dj]) * mj.grid.eta[dj]
             diff = wrapped_gap(ci[:, None] - cj[None, :], period)
-            self.axes.append((mi.x[di], mj.x[dj], diff))
+            gaps, codes = np.unique(diff, return_inverse=True)
+            codes = codes.reshape(diff.shape)
+            # codes beyond the variables' cards get -1, which satisfies no comparator
+            vi, vj = mi.x[di], mj.x[dj]
+            pre = ctx.tabulator([vi, vj]).diagram(codes, pad=-1)
+            post = ctx.tabulator([ctx.post(vi), ctx.post(vj)]).diagram(codes, pad=-1)
+            self.axes.append((gaps, pre, post))
             values.update(np.round(diff, 9).ravel().tolist())
         self.values = sorted(values)
+        self._made: dict[tuple[str, float, bool], BDDNode] = {}
+
+    def _any_axis(self, holds: Callable[[np.ndarray], np.ndarray], post: bool) -> BDDNode:
+        """Codes where some coordinate's gap satisfies ``holds``."""
+        u = self.ctx.false
+        for gaps, pre, after in self.axes:
+            diagram = after if post else pre
+            leaves = diagram.leaves
+            u |= diagram.bdd((leaves >= 0) & holds(gaps[np.maximum(leaves, 0)]))
+        return u
 
     def at_least(self, t: float, post: bool = False) -> BDDNode:
         """``N(c) ≥ t`` over pre (or post) positions."""
-        u = self.ctx.false
-        for vi, vj, diff in self.axes:
-            a, b = (self.ctx.post(vi), self.ctx.post(vj)) if post else (vi, vj)
-            u |= self.ctx.table([a, b], diff >= t - TOL)
-        return u
+        key = ("at_least", t, post)
+        if key not in self._made:
+            self._made[key] = self._any_axis(lambda g: g >= t - TOL, post)
+        return self._made[key]
 
     def equals(self, v: float) -> BDDNode:
-        above = self.ctx.false
-        for vi, vj, diff in self.axes:
-            above |= self.ctx.table([vi, vj], diff > v + TOL)
-        return self.at_least(v) & ~above
+        """``N(c) = v`` over pre positions."""
+        key = ("equals", v, False)
+        if key not in self._made:
+            above = self._any_axis(lambda g: g > v + TOL, False)
+            self._made[key] = self.at_least(v) & ~above
+        return self._made[key]
 
 
 def check_alpha(alpha: Alpha, radii: list[float]) -> None:
@@ -87,21 +109,48 @@ def check_alpha(alpha: Alpha, radii: list[float]) -> None:
             raise BarrierError(f"alpha({r:g}) = {a:g}, but alpha must satisfy 0 <= alpha(r) < r")
 
 
+@dataclass
+class PairGeometry:
+    """One barrier on the cells of its two agents (``first``, ``second``): the distance
+    comparators and the margin ``d + L·η_max/2`` of ``Ŝ``."""
+
+    barrier: PairBarrier
+    distance: PairDistance
+    margin: float
+
+    def safe(self) -> BDDNode:
+        """``Ŝ_ij = {B(c) − L·η_max/2 ≥ 0}`` over both agents' positions."""
+        return self.distance.at_least(self.margin)
+
+    def levels(self, alpha: Alpha) -> list[tuple[float, float]]:
+        """``(v, thr(v))`` for every centre distance ``v`` inside ``Ŝ``: an input is kept
+        at distance ``v`` iff every successor pair is at least ``thr(v) = v − α(v −
+        margin)`` apart (``B(c') − B(c) ≥ −α(B(c) − L·η_max/2)``)."""
+        inside = [v for v in self.distance.values if v >= self.margin - TOL]
+        check_alpha(alpha, [max(v - self.margin, 0.0) for v in inside])
+        return [(v, v - float(alpha(max(v - self.margin, 0.0)))) for v in inside]
+
+
+def pair_geometry(barrier: PairBarrier, mi: SymbolicModel, pi: tuple[int, ...],
+                  mj: SymbolicModel, pj: tuple[int, ...]) -> PairGeometry:
+    """The barrier between agent ``i`` (model ``mi``, position dimensions ``pi``) and
+    ``j``; η_max is the widest cell of either agent on a position dimension."""
+    if barrier.distance < 0 or barrier.lipschitz < 0:
+        raise BarrierError("barrier distance and Lipschitz constant must be non-negative")
+    dist = PairDistance(mi, pi, mj, pj)
+    eta_max = max([mi.grid.eta[d] for d in pi] + [mj.grid.eta[d] for d in pj])
+    return PairGeometry(barrier, dist, barrier.distance + barrier.lipschitz * eta_max / 2)
+
+
 def pair_terms(barrier: PairBarrier, mi: SymbolicModel, pi: tuple[int, ...],
                mj: SymbolicModel, pj: tuple[int, ...], alpha: Alpha) -> PairTerms:
     """``Ŝ_ij`` and the inputs of (i, j) whose successors all satisfy the CBF condition."""
-    if barrier.distance < 0 or barrier.lipschitz < 0:
-        raise BarrierError("barrier distance and Lipschitz constant must be non-negative")
     ctx = mi.ctx
-    dist = _PairDistance(mi, pi, mj, pj)
-    eta_max = max([mi.grid.eta[d] for d in pi] + [mj.grid.eta[d] for d in pj])
-    margin = barrier.distance + barrier.lipschitz * eta_max / 2
-    safe = dist.at_least(margin)
-    inside = [v for v in dist.values if v >= margin - TOL]
-    check_alpha(alpha, [max(v - margin, 0.0) for v in inside])
+    geometry = pair_geometry(barrier, mi, pi, mj, pj)
+    dist = geometry.distance
+    safe = geometry.safe()
     violating = ctx.false
-    for v in inside:
-        thr = v - float(alpha(max(v - margin, 0.0)))
+    for v, thr in geometry.levels(alpha):
         bad_post = ~dist.at_least(thr, post=True)
         succ_bad = ctx.and_exists(mj.transitions, bad_post, mj.x_post)
         succ_bad = ctx.and_exists(mi.transitions, succ_bad, mi.x_post)

@@ -1,4 +1,5 @@
-"""The three-step method of the paper, and the monolithic baseline, on one Context.
+"""The three-step method of the paper, the monolithic baseline and the sequential
+method (:mod:`mas_bdd.mas.sequential`), on one Context.
 
 1. local: for each agent a controller Ĉ_i for its LTL task on Σ̂_i × A_ψi (permissive
    by default, since step 3 restores the local tasks);
@@ -12,12 +13,12 @@ The monolithic baseline solves Ψ ∧ □Ŝ on the product of the raw abstractio
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
-from enum import Enum
 
 from mas_bdd.mas.barrier import BarrierError, PairTerms, pair_terms
 from mas_bdd.mas.local import local_controllers, solve_local
 from mas_bdd.mas.problem import Problem
+from mas_bdd.mas.result import Condition, Method, Ordering, Result
+from mas_bdd.mas.sequential import solve_sequential
 from mas_bdd.mas.setup import (
     Clock,
     Layout,
@@ -28,53 +29,8 @@ from mas_bdd.mas.setup import (
     translate_tasks,
 )
 from mas_bdd.progress import Report, Reporter
-from mas_bdd.symbolic import BDDNode, Context, IntVar
-from mas_bdd.synthesis import (
-    Controller,
-    ControllerKind,
-    Game,
-    Memory,
-    ProductAgent,
-)
-
-
-class Method(Enum):
-    PROPOSED = "proposed"
-    MONOLITHIC = "monolithic"
-
-
-@dataclass
-class Result:
-    """What a synthesis run produced; ``controller`` is None when unrealisable."""
-
-    problem: Problem
-    method: Method
-    realizable: bool
-    controller: Controller | None
-    agents: list[ProductAgent]
-    initial: dict[IntVar, int]
-    times: dict[str, float]
-    failed_step: str | None = None
-    message: str = ""
-    avoided: dict[str, set[str]] = field(default_factory=dict)  # atoms a task avoids
-    game: Game | None = None  # the composed (and, for the proposed method, pruned) system
-    memory: Memory | None = None  # the controller's memory besides the automata states
-    out_of_memory: bool = False  # the run stopped at ``failed_step`` at the memory cap
-    context: Context | None = None
-    layout: Layout = Layout.AGENTS  # the BDD variable order of the run
-
-    @property
-    def ctx(self) -> Context:
-        return self.context or self.agents[0].ctx
-
-    def safety_controller(self) -> Controller:
-        """The allowed inputs of the composed system as one BDD over the joint state and
-        input (built on demand): Ĉ_S after pruning for the proposed method, the
-        admissible inputs for the monolithic baseline."""
-        if self.game is None:
-            raise ValueError("this run stopped before the composition step")
-        g = self.game
-        return Controller(g.ctx, tuple(g.state_vars), tuple(g.input_vars), (g.allowed(),))
+from mas_bdd.symbolic import BDDNode, Context
+from mas_bdd.synthesis import Controller, ControllerKind, Game, Memory, ProductAgent
 
 
 def _pairs(problem: Problem, products: list[ProductAgent]) -> list[PairTerms]:
@@ -95,9 +51,11 @@ def _outside(name: str) -> str:
 
 def synthesize(problem: Problem, method: Method | str = Method.PROPOSED,
                local: ControllerKind | str = ControllerKind.PERMISSIVE,
-               ctx: Context | None = None, layout: Layout | str = Layout.AGENTS,
+               ctx: Context | None = None, layout: Layout | str | None = None,
                progress: Report | None = None, max_memory: int | None = None,
-               workers: int = 1, reordering: bool = False) -> Result:
+               workers: int = 1, reordering: bool = False,
+               condition: Condition | str = Condition.KEEP, tries: int | None = None
+               ) -> Result:
     """Run one method on ``problem``; an unrealisable task is a result, not an error.
 
     ``progress`` receives a :class:`~mas_bdd.progress.ProgressEvent` as each step starts
@@ -108,12 +66,23 @@ def synthesize(problem: Problem, method: Method | str = Method.PROPOSED,
     processes at most (see :mod:`mas_bdd.mas.local`), with the same result; progress
     and the memory cap then cover the parent process only.  ``reordering`` (for a new
     context) lets CUDD sift the variable order while the BDDs grow, instead of keeping
-    ``layout``'s order.
+    ``layout``'s order (default: one block per agent for the joint methods, interleaved
+    positions for the sequential method, whose pairwise terms are then small).
+    ``condition`` and ``tries`` are the sequential method's: what a
+    pair of agents must meet (:class:`Condition`) and how many times an agent that
+    finds no strategy may move ahead of the one blocking it (default: the number of
+    agents).
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers must be a positive integer, got {workers!r}")
     method = Method(method)
+    condition = Condition(condition)
+    tries = len(problem.agents) if tries is None else tries
+    if isinstance(tries, bool) or not isinstance(tries, int) or tries < 0:
+        raise ValueError(f"tries must be a non-negative integer, got {tries!r}")
     local = ControllerKind(local)
+    if layout is None:
+        layout = Layout.INTERLEAVED if method is Method.SEQUENTIAL else Layout.AGENTS
     layout = Layout(layout)
     if ctx is not None and (max_memory is not None or reordering):
         raise ValueError("max_memory and reordering configure a new context; give them to "
@@ -124,7 +93,7 @@ def synthesize(problem: Problem, method: Method | str = Method.PROPOSED,
     start = time.perf_counter()
     try:
         return _synthesize(problem, method, local, ctx, layout, progress, reporter, clock,
-                           start, workers)
+                           start, workers, condition, tries)
     except ProblemError:
         raise
     except (RuntimeError, ValueError, MemoryError) as e:
@@ -144,7 +113,7 @@ def synthesize(problem: Problem, method: Method | str = Method.PROPOSED,
 
 def _synthesize(problem: Problem, method: Method, local: ControllerKind, ctx: Context,
                 layout: Layout, progress: Report | None, reporter: Reporter, clock: Clock,
-                start: float, workers: int) -> Result:
+                start: float, workers: int, condition: Condition, tries: int) -> Result:
     tasks = translate_tasks(problem, clock)
     products, initial, avoided = build_agents(problem, tasks, clock, ctx, layout)
     clock.agent = None
@@ -154,14 +123,19 @@ def _synthesize(problem: Problem, method: Method, local: ControllerKind, ctx: Co
             reporter.iteration(phase, k, len(bdd))
 
     def finish(controller: Controller | None, failed: str | None, message: str,
-               game: Game | None = None, memory: Memory | None = None) -> Result:
+               game: Game | None = None, memory: Memory | None = None,
+               ordering: Ordering | None = None) -> Result:
         reporter.enter("done")
         times = dict(clock.times)
         times["total"] = time.perf_counter() - start
         return Result(problem, method, controller is not None, controller, products, initial,
                       times, failed, message, avoided, game, memory, context=ctx,
-                      layout=layout)
+                      layout=layout, ordering=ordering)
 
+    if method is Method.SEQUENTIAL:
+        run = solve_sequential(problem, products, initial, condition, tries, clock, hook)
+        return finish(run.controller, run.failed_step, run.message, None, run.memory,
+                      run.ordering)
     constraints = [p.model.admissible for p in products]
     if method is Method.PROPOSED:
         if len(products) == 1 and not problem.barriers:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -53,7 +54,8 @@ class Problem:
     """Agents, pairwise barriers and the class-K∞ function α of the barrier condition.
 
     ``alpha`` defaults to ``α(r) = γ·r``; any function with ``0 ≤ α(r) < r`` for
-    ``r > 0`` is accepted.
+    ``r > 0`` is accepted.  ``priority`` (every agent's name once) is the order in which
+    the sequential method plans the agents; None is the agents' order.
     """
 
     name: str
@@ -61,6 +63,7 @@ class Problem:
     barriers: tuple[PairBarrier, ...] = ()
     gamma: float = 0.5
     alpha: Alpha | None = field(default=None, compare=False)
+    priority: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         names = [a.name for a in self.agents]
@@ -74,6 +77,8 @@ class Problem:
                     raise ValueError(f"barrier names unknown agent {n!r}")
             if b.first == b.second:
                 raise ValueError(f"a barrier needs two different agents, got {b.first!r} twice")
+        if self.priority is not None:
+            check_priority(self.priority, names)
 
     def alpha_fn(self) -> Alpha:
         if self.alpha is not None:
@@ -88,7 +93,22 @@ class Problem:
         raise KeyError(name)
 
     def with_gamma(self, gamma: float) -> Problem:
-        return Problem(self.name, self.agents, self.barriers, gamma, None)
+        return dataclasses.replace(self, gamma=gamma, alpha=None)
+
+
+def check_priority(priority: Sequence[str], names: Sequence[str]) -> None:
+    """A priority order must name every agent exactly once (ValueError says how not)."""
+    unknown = [n for n in priority if n not in names]
+    if unknown:
+        raise ValueError(f"priority names {unknown[0]!r}, which is not an agent (agents: "
+                         f"{', '.join(names)})")
+    twice = sorted({n for n in priority if list(priority).count(n) > 1})
+    if twice:
+        raise ValueError(f"priority names {twice[0]!r} more than once")
+    missing = [n for n in names if n not in priority]
+    if missing:
+        raise ValueError(f"priority leaves out {', '.join(map(repr, missing))}: it must "
+                         "name every agent once")
 
 
 def all_pairs(

@@ -131,14 +131,17 @@ class Context:
 
     # ------------------------------------------------------------------ declaring
     def declare_block(
-        self, specs: Sequence[tuple[str, int]], primed: bool = True, reuse: bool = False
+        self, specs: Sequence[tuple[str, int]], primed: bool = True, reuse: bool = False,
+        on_top: bool = False,
     ) -> list[IntVar]:
         """Declare integer variables ``(name, card)`` whose bits interleave MSB first.
 
         With ``primed`` each variable also gets a post-state copy ``name'`` whose bits
         follow the pre-state bits one by one.  With ``reuse``, a block declared before
         with the same names and cards is returned as it is (several runs on one
-        manager).  Returns the pre-state variables.
+        manager).  With ``on_top`` the block goes above every variable declared so far
+        (CUDD only; e.g. a clock that every later set branches on first), else below.
+        Returns the pre-state variables.
         """
         if reuse and specs and all(name in self._vars for name, _ in specs):
             found = [self._vars[name] for name, _ in specs]
@@ -167,7 +170,11 @@ class Context:
                 order.append(var.bits[k])
                 if primed:
                     order.append(self._post[var.name].bits[k])
-        self.bdd.declare(*order)
+        if on_top and self.backend_name == "dd.cudd":
+            for level, bit in enumerate(order):
+                self.bdd.insert_var(bit, level)
+        else:
+            self.bdd.declare(*order)
         return made
 
     def _post_names(self) -> set[str]:

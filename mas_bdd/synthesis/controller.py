@@ -81,6 +81,18 @@ class Controller:
             here |= self.ctx.restrict(part, state)
         return sorted(self.ctx.values(here, list(self.inputs)))
 
+    def first_inputs(self) -> Controller:
+        """The same domain with one input per state: the least allowed input code (the
+        inputs read as one number, the first variable most significant), so that on
+        deterministic dynamics the closed loop from a state is one run."""
+        ctx = self.ctx
+        rel = self.relation & ctx.valid(self.inputs)
+        bits = ctx.bit_names(self.inputs)
+        for b in bits:  # most significant first: keep 0 wherever some input has it
+            v = ctx.bdd.var(b)
+            rel &= v.implies(~ctx.bdd.exist(bits, rel & ~v))
+        return Controller(ctx, self.state, self.inputs, (rel,), self.winning)
+
     def contains(self, other: Controller) -> bool:
         """Whether every (state, input) pair of ``other`` is allowed here."""
         return (other.relation & ~self.relation) == self.ctx.false
