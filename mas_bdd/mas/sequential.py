@@ -42,7 +42,6 @@ from mas_bdd.synthesis import (
     Memory,
     Player,
     ProductAgent,
-    conjuncts_of,
     safety,
 )
 
@@ -118,6 +117,20 @@ class TimeVar:
         for s in range(self.schedule.length):
             out |= ctx.eq(self.var, s) & at(s)
         return out
+
+
+def _least(game: Game, moves: BDDNode) -> BDDNode:
+    """``moves`` (state-input pairs) with the least input at each state."""
+    ctx = game.ctx
+    return Controller(ctx, tuple(game.state_vars), tuple(game.input_vars),
+                      (moves,)).first_inputs().relation
+
+
+def _union(ctx: Context, sets: Sequence[BDDNode]) -> BDDNode:
+    out = ctx.false
+    for s in sets:
+        out |= s
+    return out
 
 
 def _around(grid: Grid, dims: Sequence[int], cells: Sequence[tuple[int, ...]],
@@ -255,27 +268,24 @@ class Planner:
                 break
         else:
             return None
-        strategy = self.clock.run("local", lambda: sol.strategy().first_inputs())
-        conjuncts = conjuncts_of(self.name(k), prod)
-        if len(conjuncts) == 1 and conjuncts[0].settles:
-            strategy = self.clock.run("local", self._park, k, game, clock, goal,
-                                      conjuncts[0].good, strategy, here)
-        return self.clock.run("global", self._commit, k, clock, strategy, here)
+        rel = self.clock.run("local", lambda: sol.strategy().relation)
+        if sol.trap is not None:
+            rel = self.clock.run("local", self._park, k, game, clock, sol.trap, rel, here)
+        return self.clock.run("global", self._commit, k, game, clock, rel, here)
 
-    def _park(self, k: int, game: Game, clock: TimeVar | None, safe: BDDNode,
-              good: BDDNode, strategy: Controller, here: dict[IntVar, int]) -> Controller:
-        """``strategy`` with its task done (the closed loop in the trap of states whose
-        task holds from then on): the smallest box round the cells where the loop enters
-        the trap that it can be kept in forever, so a parked agent blocks little."""
+    def _park(self, k: int, game: Game, clock: TimeVar | None, trap: BDDNode,
+              rel: BDDNode, here: dict[IntVar, int]) -> BDDNode:
+        """The controller ``rel`` with its task done (in the ``trap`` of states where a
+        settling task holds from then on): in the smallest box round the cells where its
+        closed loop enters the trap that it can be kept in forever, so that a parked
+        agent blocks little."""
         ctx, model = self.ctx, self.products[k].model
-        trap = safety(game, safe & good)
-        rel = strategy.relation
         entry, s = ctx.false, self._point(here)
         for _ in range(MAX_CLOCK):
             if s == ctx.false:
                 break
             entry |= s & trap
-            s = self._image(k, clock, rel, s & ~trap)
+            s = self._image(k, clock, _least(game, s & ~trap & rel))
         cells = list(ctx.values(ctx.exist(entry, [v for v in game.state_vars
                                                   if v not in model.x]), list(model.x)))
         grid, dims = model.grid, self.problem.agents[k].position_dims
@@ -283,10 +293,7 @@ class Planner:
             home = safety(game, trap & model.cell_predicate(_around(grid, dims, cells, r)))
             if entry & ~home == ctx.false:
                 break
-        park = Controller(ctx, strategy.state, strategy.inputs,
-                          (home & game.enforcing(home),)).first_inputs()
-        return Controller(ctx, strategy.state, strategy.inputs,
-                          (park.relation | (rel & ~home),))
+        return (home & game.enforcing(home)) | (rel & ~home)
 
     def _point(self, values: dict[IntVar, int]) -> BDDNode:
         out = self.ctx.true
@@ -294,11 +301,11 @@ class Planner:
             out &= self.ctx.eq(v, value)
         return out
 
-    def _image(self, k: int, clock: TimeVar | None, rel: BDDNode, s: BDDNode) -> BDDNode:
-        """The states agent k's closed loop under ``rel`` goes to from ``s``."""
+    def _image(self, k: int, clock: TimeVar | None, moves: BDDNode) -> BDDNode:
+        """The states agent k goes to by ``moves`` (state-input pairs)."""
         ctx, prod = self.ctx, self.products[k]
         tau = [] if clock is None else [clock.var]
-        w = ctx.and_exists(s & rel, prod.transitions, [*prod.state, prod.model.u])
+        w = ctx.and_exists(moves, prod.transitions, [*prod.state, prod.model.u])
         if clock is not None:
             w = ctx.and_exists(w, clock.transitions, tau)
         return ctx.unprime(w, [*prod.state, *tau])
@@ -376,14 +383,15 @@ class Planner:
             self._keep_terms[(j, k)] = terms
         return self._keep_terms[(j, k)]
 
-    def _commit(self, k: int, clock: TimeVar | None, strategy: Controller,
+    def _commit(self, k: int, game: Game, clock: TimeVar | None, rel: BDDNode,
                 here: dict[IntVar, int]) -> Plan:
-        """The closed loop of ``strategy`` from ``here``: sets until one repeats."""
+        """The closed loop of ``rel``'s least input at every state it visits from
+        ``here``, until its set of states repeats."""
         ctx, prod = self.ctx, self.products[k]
         tau = [] if clock is None else [clock.var]
-        rel = strategy.relation
         s = self._point(here)
         sets: list[BDDNode] = []
+        picked: list[BDDNode] = []
         seen: dict[BDDNode, int] = {}
         while s not in seen:
             if len(sets) >= MAX_CLOCK:
@@ -392,12 +400,15 @@ class Planner:
                                       "task")
             seen[s] = len(sets)
             sets.append(s)
-            s = self._image(k, clock, rel, s)
+            picked.append(_least(game, s & rel))
+            s = self._image(k, clock, picked[-1])
         schedule = Schedule(seen[s], len(sets) - seen[s])
         tube = [ctx.exist(x, [prod.q, *tau]) for x in sets]
-        moves = [ctx.and_exists(x & rel, prod.model.transitions, [prod.q, *tau, prod.model.u])
-                 for x in sets]
-        return Plan(k, clock, strategy, schedule, sets, tube, moves)
+        moves = [ctx.and_exists(m, prod.model.transitions, [prod.q, *tau, prod.model.u])
+                 for m in picked]
+        controller = Controller(ctx, tuple(game.state_vars), tuple(game.input_vars),
+                                (_union(ctx, picked),))
+        return Plan(k, clock, controller, schedule, sets, tube, moves)
 
     # ------------------------------------------------------------------ reordering
     def free(self, k: int) -> Plan | None:

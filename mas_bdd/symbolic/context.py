@@ -77,6 +77,7 @@ class Context:
     backend_name: str = field(init=False)
     _vars: dict[str, IntVar] = field(init=False, default_factory=dict)
     _post: dict[str, IntVar] = field(init=False, default_factory=dict)
+    _below: dict[str, BDDNode] = field(init=False, default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         choice = self.backend
@@ -215,7 +216,9 @@ class Context:
         u = self.true
         for v in vars_:
             if v.card < (1 << v.nbits):
-                u &= self.table([v], np.ones(v.card, dtype=bool))
+                if v.name not in self._below:  # built once per variable
+                    self._below[v.name] = self.table([v], np.ones(v.card, dtype=bool))
+                u &= self._below[v.name]
         return u
 
     def table(self, vars_: Sequence[IntVar], truth: np.ndarray) -> BDDNode:

@@ -157,6 +157,7 @@ class Solved:
     game: Game
     memory: Memory | None
     strategy: Callable[[], Controller]
+    trap: BDDNode | None = None  # settling tasks: where they hold from then on, if kept
 
 
 def solve_conjunction(game: Game, conjuncts: Sequence[Conjunct],
@@ -168,7 +169,7 @@ def solve_conjunction(game: Game, conjuncts: Sequence[Conjunct],
         good = _all(ctx, [c.good for c in conjuncts], True)
         found = persistence(game, good, safe, record=True)
         return Solved(found.winning, game, None,
-                      lambda: progress(game, found.attractor, stay=found.stay))
+                      lambda: progress(game, found.attractor, stay=found.stay), found.stay)
     by = {t: [c for c in conjuncts if c.task is t] for t in TaskClass}
     if len(by[TaskClass.PARITY]) + bool(by[TaskClass.PARITY] and by[TaskClass.BUCHI]) > 1:
         return _streett(game, conjuncts, safe)
