@@ -112,11 +112,13 @@ def check_alpha(alpha: Alpha, radii: list[float]) -> None:
 @dataclass
 class PairGeometry:
     """One barrier on the cells of its two agents (``first``, ``second``): the distance
-    comparators and the margin ``d + L·η_max/2`` of ``Ŝ``."""
+    comparators, the margin ``d + L·η_max/2`` of ``Ŝ`` and ``closing``, the most the
+    distance of their cell centres can shrink in one step."""
 
     barrier: PairBarrier
     distance: PairDistance
     margin: float
+    closing: float = np.inf
 
     def safe(self) -> BDDNode:
         """``Ŝ_ij = {B(c) − L·η_max/2 ≥ 0}`` over both agents' positions."""
@@ -128,7 +130,27 @@ class PairGeometry:
         margin)`` apart (``B(c') − B(c) ≥ −α(B(c) − L·η_max/2)``)."""
         inside = [v for v in self.distance.values if v >= self.margin - TOL]
         check_alpha(alpha, [max(v - self.margin, 0.0) for v in inside])
-        return [(v, v - float(alpha(max(v - self.margin, 0.0)))) for v in inside]
+        # where α allows less than the distance can shrink at most, no successor breaks it
+        return [(v, v - a) for v in inside
+                if (a := float(alpha(max(v - self.margin, 0.0)))) < self.closing + TOL]
+
+
+def displacement(model: SymbolicModel, dims: tuple[int, ...]) -> float:
+    """The longest one-step move of a cell centre on the dimensions ``dims``, in the
+    ∞-norm (the shorter way round on periodic ones), over every transition of
+    ``model``."""
+    ctx, grid = model.ctx, model.grid
+    longest = 0.0
+    for d in dims:
+        x, post = model.x[d], ctx.post(model.x[d])
+        keep = {x.name, post.name}
+        moves = ctx.exist(model.transitions, [v for v in (*model.x, model.u, *model.x_post)
+                                              if v.name not in keep])
+        pairs = np.array(list(ctx.values(moves, [x, post])), dtype=float).reshape(-1, 2)
+        if len(pairs):
+            gaps = wrapped_gap((pairs[:, 0] - pairs[:, 1]) * grid.eta[d], grid.periodic[d])
+            longest = max(longest, float(gaps.max()))
+    return longest
 
 
 def pair_geometry(barrier: PairBarrier, mi: SymbolicModel, pi: tuple[int, ...],
@@ -139,7 +161,8 @@ def pair_geometry(barrier: PairBarrier, mi: SymbolicModel, pi: tuple[int, ...],
         raise BarrierError("barrier distance and Lipschitz constant must be non-negative")
     dist = PairDistance(mi, pi, mj, pj)
     eta_max = max([mi.grid.eta[d] for d in pi] + [mj.grid.eta[d] for d in pj])
-    return PairGeometry(barrier, dist, barrier.distance + barrier.lipschitz * eta_max / 2)
+    return PairGeometry(barrier, dist, barrier.distance + barrier.lipschitz * eta_max / 2,
+                        displacement(mi, pi) + displacement(mj, pj))
 
 
 def pair_terms(barrier: PairBarrier, mi: SymbolicModel, pi: tuple[int, ...],
