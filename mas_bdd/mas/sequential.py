@@ -255,6 +255,8 @@ class Planner:
         if clock is not None:
             here[clock.var] = 0
         reserve = self._reserve(k, waiting)
+        if reserve != self.ctx.true and not self._alone(k, reserve):
+            reserve = self.ctx.true  # lost even with no committed agent: not worth a try
         for goal in ([safe & reserve] if reserve != self.ctx.true else []) + [safe]:
             sol = self.clock.run("local", solve_tasks, game, [prod], [self.name(k)], goal)
             if sol.memory is not None:
@@ -416,6 +418,13 @@ class Planner:
         if k not in self._free:
             self._free[k] = self.plan(k, [])
         return self._free[k]
+
+    def _alone(self, k: int, within: BDDNode) -> bool:
+        """Whether agent k wins its own game, with no other agent, inside ``within``."""
+        prod = self.products[k]
+        game = Game(self.ctx, [prod.player()], [prod.model.admissible], self.hook)
+        sol = self.clock.run("local", solve_tasks, game, [prod], [self.name(k)], within)
+        return holds(self.ctx, sol.winning, self.start(k))
 
     def blockers(self, k: int, committed: Sequence[Plan]) -> list[int]:
         """The positions in ``committed`` of the plans of agents that have a barrier with
