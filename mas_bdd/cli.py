@@ -30,6 +30,7 @@ from mas_bdd.automata import (
     write_hoa_stream,
 )
 from mas_bdd.bench.cli import add_bench_parser
+from mas_bdd.cli_verify import add_verify_parser
 from mas_bdd.io import (
     ControllerFileError,
     SpecError,
@@ -426,6 +427,7 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("-o", "--output", default=None, help="write to this file")
     tr.set_defaults(func=cmd_translate)
     add_gen_parser(sub)
+    add_verify_parser(sub)
     add_bench_parser(sub)
     au = sub.add_parser("automaton", help="convert an automaton read from a HOA file")
     au.add_argument("file")

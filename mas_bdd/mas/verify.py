@@ -1,0 +1,340 @@
+"""An exact check of a synthesised closed loop that does not trust the synthesis.
+
+The controller under test is a relation ``C(s, u)`` over the agents' cells, automaton
+states and a memory ``m`` (with its update ``M(s, m, m')`` and initial value, taken as
+given); everything else is rebuilt here from the problem: the agents' abstractions
+``T_i`` (:class:`~mas_bdd.abstraction.SymbolicModel`), their automata's edge relations
+``Δ_i`` on the atoms' labels and the initial automaton states
+(:mod:`mas_bdd.mas.verify_task`), and the barriers' safe sets ``Ŝ_ij``
+(:func:`~mas_bdd.mas.barrier.pair_terms`).  No fixpoint, game, product or controller
+code of :mod:`mas_bdd.synthesis` runs, so a bug there cannot hide itself.
+
+From the initial state (every agent's initial cell and first automaton state, the
+memory's initial value) the closed loop's reachable states are computed, and on them:
+
+* ``deadlock``: every reachable state has an allowed input admissible for every agent
+  (and the memory a next value);
+* ``admissible``: every input allowed at a reachable state is admissible for every agent
+  (its successors stay on the grid, where the abstraction is defined);
+* ``safety`` (per barrier pair): no reachable pair of cells lies outside ``Ŝ_ij``;
+* ``avoid`` (per agent and atom its task forbids for ever): no reachable cell meets the
+  atom's region;
+* ``acceptance`` (per agent): no reachable infinite path violates the agent's acceptance
+  condition (a fair-cycle check per rejected (stay, often) pair).
+
+Modes.  *Joint*: the closed loop of all agents at once.  *Per agent*: when the
+controller is the conjunction of its per-agent projections ``C_k(x_k, q_k, m, u_k)``
+(checked) and the memory's update is a function of ``m`` alone (a clock, as the
+sequential method's), the joint loop is the product of the agents' own loops
+synchronised on ``m``: each agent's reachable set, deadlocks, regions and acceptance are
+computed on its own loop; a pair (i, j) can only meet outside ``Ŝ_ij`` if
+``∃ m, x_i, x_j. Reach_i ∧ Reach_j ∧ ¬Ŝ_ij``, and only such a pair is checked again on the
+loop of the two agents (exact, and the counterexample).  The joint state space is never
+built in that mode.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from enum import Enum
+
+from mas_bdd.abstraction import SymbolicModel
+from mas_bdd.automata import Automaton
+from mas_bdd.mas.barrier import BarrierError, pair_terms
+from mas_bdd.mas.pipeline import Result
+from mas_bdd.mas.problem import Problem
+from mas_bdd.mas.verify_loop import Counterexample, Loop, Reached, Step
+from mas_bdd.mas.verify_task import Task, VerificationError, task_of
+from mas_bdd.symbolic import BDDNode, Context, IntVar
+from mas_bdd.synthesis import Controller, Memory
+
+__all__ = ["Counterexample", "Mode", "Step", "Verdict", "Verification", "VerificationError",
+           "abstractions", "verify", "verify_controller"]
+
+PROPERTIES = ("deadlock", "admissible", "safety", "avoid", "acceptance")
+
+
+class Mode(Enum):
+    JOINT = "joint"
+    PER_AGENT = "per-agent"
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """Whether one property holds on the closed loop; ``subject`` names the agent, pair
+    or region it is about ("" for all agents), ``detail`` says what was found."""
+
+    property: str
+    subject: str
+    holds: bool
+    detail: str
+    counterexample: Counterexample | None = None
+
+
+@dataclass(frozen=True)
+class Verification:
+    """The verdicts on a closed loop, the mode used (and why), the number of reachable
+    states (of the joint loop, or of each agent's own loop) and the seconds taken."""
+
+    mode: Mode
+    why: str
+    verdicts: tuple[Verdict, ...]
+    reachable: dict[str, int]
+    seconds: float
+
+    @property
+    def verified(self) -> bool:
+        return all(v.holds for v in self.verdicts)
+
+    @property
+    def counterexample(self) -> Counterexample | None:
+        """The counterexample of the first violated property."""
+        return next((v.counterexample for v in self.verdicts if not v.holds), None)
+
+    def violated(self) -> list[Verdict]:
+        return [v for v in self.verdicts if not v.holds]
+
+
+def verify(result: Result, mode: Mode | str | None = None) -> Verification:
+    """Verify the controller of a realisable synthesis result on its own abstractions
+    (``mode`` None: per agent where that is exact, else joint)."""
+    if result.controller is None:
+        raise VerificationError("an unrealisable result has no controller to verify")
+    return verify_controller(result.problem, result.controller, result.memory,
+                             [(p.q, p.automaton) for p in result.agents],
+                             [p.model for p in result.agents], mode)
+
+
+def abstractions(problem: Problem, ctx: Context, xs: Sequence[Sequence[IntVar]],
+                 us: Sequence[IntVar]) -> list[SymbolicModel]:
+    """Every agent's abstraction built again on ``ctx`` over its cell variables ``xs[i]``
+    (with post copies) and input variable ``us[i]`` (a loaded controller's)."""
+    try:
+        return [SymbolicModel.build(ctx, a.grid, a.inputs, a.dynamics, x, u)
+                for a, x, u in zip(problem.agents, xs, us, strict=True)]
+    except (ValueError, TypeError, ArithmeticError) as e:
+        raise VerificationError(f"the agents' abstractions cannot be rebuilt: {e}") from None
+
+
+def verify_controller(problem: Problem, controller: Controller, memory: Memory | None,
+                      automata: Sequence[tuple[IntVar, Automaton]],
+                      models: Sequence[SymbolicModel],
+                      mode: Mode | str | None = None) -> Verification:
+    """Verify ``controller`` (with ``memory``) on ``problem``: ``automata[i]`` is agent
+    i's automaton-state variable and the automaton whose states it holds, ``models[i]``
+    its abstraction (on the controller's context)."""
+    start = time.perf_counter()
+    ctx = controller.ctx
+    if not len(problem.agents) == len(automata) == len(models):
+        raise VerificationError(f"{len(problem.agents)} agents, {len(automata)} automata and "
+                                f"{len(models)} abstractions")
+    tasks = [task_of(a, m, q, aut) for a, m, (q, aut) in zip(problem.agents, models, automata,
+                                                             strict=True)]
+    _check_shape(ctx, controller, memory, tasks)
+    relation = controller.relation
+    parts, why = _projections(ctx, relation, memory, tasks)
+    wanted = None if mode is None else Mode(mode)
+    if wanted is Mode.PER_AGENT and parts is None:
+        raise VerificationError(f"per-agent mode does not apply: {why}")
+    safe = _safe_sets(problem, tasks)
+    if parts is not None and wanted is not Mode.JOINT:
+        verdicts, reachable = _per_agent(ctx, tasks, parts, memory, safe)
+        used = Mode.PER_AGENT
+    else:
+        verdicts, reachable = _joint(ctx, tasks, relation, memory, safe)
+        used = Mode.JOINT
+        if parts is not None:
+            why = "joint mode was asked for"
+    return Verification(used, why, tuple(verdicts), reachable, time.perf_counter() - start)
+
+
+# ---------------------------------------------------------------------------- modes
+Safe = tuple[str, int, int, BDDNode]  # a barrier's name, its agents' indices and Ŝ_ij
+
+
+def _joint(ctx: Context, tasks: Sequence[Task], relation: BDDNode, memory: Memory | None,
+           safe: Sequence[Safe]) -> tuple[list[Verdict], dict[str, int]]:
+    """The properties on the closed loop of all agents."""
+    whole = Loop(ctx, tasks, relation, memory).reach()
+    verdicts = [_deadlock([whole]), _admissible([whole])]
+    verdicts += [_finite("safety", name, [(whole, whole.states & ~s)], OUTSIDE)
+                 for name, _, _, s in safe]
+    verdicts += [_finite("avoid", f"{t.name}: {atom}", [(whole, whole.states & cells)], MEETS)
+                 for t in tasks for atom, cells in t.forbidden.items()]
+    verdicts += [_acceptance(whole, t) for t in tasks]
+    return verdicts, {"joint": whole.count()}
+
+
+def _per_agent(ctx: Context, tasks: Sequence[Task], parts: Sequence[BDDNode],
+               memory: Memory | None, safe: Sequence[Safe]
+               ) -> tuple[list[Verdict], dict[str, int]]:
+    """The properties on each agent's own loop, pairs on the two agents' loop only where
+    their reachable cells meet outside ``Ŝ_ij`` at one memory value."""
+    own = [Loop(ctx, [t], p, memory).reach() for t, p in zip(tasks, parts, strict=True)]
+    verdicts = [_deadlock(own), _admissible(own)]
+    for name, i, j, s in safe:
+        cells = [ctx.exist(own[k].states, [tasks[k].q]) for k in (i, j)]
+        if cells[0] & cells[1] & ~s == ctx.false:
+            verdicts.append(Verdict("safety", name, True, "no reachable cells of the two agents "
+                                    "at one memory value lie outside Ŝ"))
+            continue
+        pair = Loop(ctx, [tasks[i], tasks[j]], parts[i] & parts[j], memory).reach()
+        verdicts.append(_finite("safety", name, [(pair, pair.states & ~s)], OUTSIDE))
+    verdicts += [_finite("avoid", f"{t.name}: {atom}", [(r, r.states & cells)], MEETS)
+                 for t, r in zip(tasks, own, strict=True) for atom, cells in t.forbidden.items()]
+    verdicts += [_acceptance(r, t) for r, t in zip(own, tasks, strict=True)]
+    return verdicts, {t.name: r.count() for t, r in zip(tasks, own, strict=True)}
+
+
+# ---------------------------------------------------------------------------- properties
+OUTSIDE = ("no reachable pair of cells lies outside Ŝ",
+           "a reachable pair of cells outside Ŝ (centres closer than d + L·η_max/2)")
+MEETS = ("no reachable cell meets the region", "a reachable cell meets the region")
+
+
+def _finite(prop: str, subject: str, cases: Sequence[tuple[Reached, BDDNode]],
+            what: tuple[str, str], with_input: bool = False) -> Verdict:
+    """A safety property: no case's set ``bad`` (of reachable states, or with
+    ``with_input`` of reachable states and inputs) is non-empty; else a shortest path
+    into it.  ``what`` says what holds, and what was found otherwise."""
+    for reached, bad in cases:
+        loop = reached.loop
+        if bad == loop.ctx.false:
+            continue
+        states = reached.path(loop.ctx.exist(bad, loop.inputs))
+        last = None
+        if with_input:
+            here = loop.ctx.restrict(bad, states[-1])
+            last = dict(zip(loop.inputs, next(loop.ctx.values(here, loop.inputs)),
+                            strict=True))
+        return Verdict(prop, subject, False, f"{what[1]}, {len(states) - 1} steps from the "
+                       "initial state", loop.counterexample(states, last=last))
+    return Verdict(prop, subject, True, what[0])
+
+
+def _admissible_inputs(loop: Loop) -> BDDNode:
+    """``(s, u)``: u admissible for every agent at s."""
+    adm = loop.ctx.true
+    for t in loop.tasks:
+        adm &= t.model.admissible
+    return adm
+
+
+def _deadlock(cases: Sequence[Reached]) -> Verdict:
+    """No reachable state without an allowed admissible input or a next memory value."""
+    stuck = []
+    for r in cases:
+        loop, ctx = r.loop, r.loop.ctx
+        bad = r.states & ~ctx.and_exists(loop.allowed, _admissible_inputs(loop), loop.inputs)
+        if loop.memory is not None:
+            m_post = ctx.post(loop.memory.var)
+            bad |= r.states & ~ctx.exist(loop.memory.transitions & ctx.valid([m_post]),
+                                         [m_post])
+        stuck.append((r, bad))
+    return _finite("deadlock", "", stuck, (
+        "every reachable state has an allowed input admissible for every agent",
+        "a reachable state with no allowed input admissible for every agent (or no next "
+        "memory value)"))
+
+
+def _admissible(cases: Sequence[Reached]) -> Verdict:
+    """No input allowed at a reachable state is inadmissible for an agent."""
+    bad = [(r, r.states & r.loop.allowed & ~_admissible_inputs(r.loop)) for r in cases]
+    return _finite("admissible", "", bad, (
+        "every input allowed at a reachable state is admissible for every agent",
+        "an allowed input at a reachable state takes an agent off its grid"),
+        with_input=True)
+
+
+def _acceptance(reached: Reached, task: Task) -> Verdict:
+    """No reachable cycle of the loop is rejected by ``task``'s acceptance condition."""
+    ctx = reached.loop.ctx
+    for rej in task.rejecting:
+        stay, often = reached.states & rej.stay, reached.states & rej.often
+        if stay & often == ctx.false:
+            continue
+        fair = reached.fair(stay, often)
+        if fair == ctx.false:
+            continue
+        states, loop = reached.lasso(fair, often)
+        return Verdict("acceptance", task.name, False, f"a reachable cycle with {rej.name}",
+                       reached.loop.counterexample(states, loop=loop))
+    return Verdict("acceptance", task.name, True, "every reachable infinite path accepts")
+
+
+# ---------------------------------------------------------------------------- set-up
+def _check_shape(ctx: Context, controller: Controller, memory: Memory | None,
+                 tasks: Sequence[Task]) -> None:
+    """The controller reads exactly the agents' cells and automaton states, the memory
+    and the agents' inputs."""
+    state = [v for t in tasks for v in t.state] + ([] if memory is None else [memory.var])
+    inputs = [t.model.u for t in tasks]
+    if set(controller.state) != set(state):
+        raise VerificationError(f"the controller's state {[v.name for v in controller.state]} "
+                                f"is not the agents' cells, automaton states and memory "
+                                f"{[v.name for v in state]}")
+    if list(controller.inputs) != inputs:
+        raise VerificationError(f"the controller's inputs {[v.name for v in controller.inputs]}"
+                                f" are not the agents' {[v.name for v in inputs]}")
+    bits = set(ctx.bit_names([*state, *inputs]))
+    for part in controller.parts:
+        stray = ctx.bdd.support(part) - bits
+        if stray:
+            raise VerificationError(f"the controller reads bits outside its variables: "
+                                    f"{sorted(stray)[:4]}")
+    if memory is not None:
+        allowed = bits | set(ctx.bit_names([ctx.post(memory.var)]))
+        stray = ctx.bdd.support(memory.transitions) - allowed
+        if stray:
+            raise VerificationError(f"the memory's update reads bits outside the state: "
+                                    f"{sorted(stray)[:4]}")
+
+
+def _projections(ctx: Context, relation: BDDNode, memory: Memory | None,
+                 tasks: Sequence[Task]) -> tuple[list[BDDNode] | None, str]:
+    """Each agent's projection ``C_k(x_k, q_k, m, u_k)`` when the controller is their
+    conjunction and the memory a function of itself, else None; and why."""
+    if memory is not None:
+        m, m_post = memory.var, ctx.post(memory.var)
+        reads = ctx.support_vars(memory.transitions) - {m.name, m_post.name}
+        if reads:
+            return None, f"the memory's update reads {sorted(reads)}, not only {m.name!r}"
+        update = memory.transitions & ctx.valid([m, m_post])
+        if ctx.count(update, [m, m_post]) != ctx.count(ctx.exist(update, [m_post]), [m]):
+            return None, f"the memory's update is not a function of {m.name!r}"
+    own = [[*t.state, t.model.u] for t in tasks]
+    everything = [v for vs in own for v in vs]
+    c = relation & ctx.valid(everything + ([] if memory is None else [memory.var]))
+    parts = [ctx.exist(c, [v for v in everything if v not in vs]) for vs in own]
+    product = ctx.true
+    for p in parts:
+        product &= p
+    if product != c:
+        return None, "the controller is not the conjunction of its per-agent projections"
+    return parts, ("the controller is the conjunction of its per-agent projections and the "
+                   "memory a function of itself")
+
+
+def _safe_sets(problem: Problem, tasks: Sequence[Task]) -> list[Safe]:
+    """(name, i, j, Ŝ_ij) for every barrier."""
+    index = {t.name: k for k, t in enumerate(tasks)}
+    out = []
+    for b in problem.barriers:
+        i, j = index[b.first], index[b.second]
+        ai, aj = problem.agents[i], problem.agents[j]
+        try:
+            terms = pair_terms(b, tasks[i].model, ai.position_dims, tasks[j].model,
+                               aj.position_dims, problem.alpha_fn())
+        except BarrierError as e:
+            raise VerificationError(f"barrier {b.first}-{b.second}: {e}") from None
+        out.append((f"{b.first}-{b.second}", i, j, terms.safe))
+    return out
+
+
+def _union(ctx: Context, sets: Sequence[BDDNode]) -> BDDNode:
+    u = ctx.false
+    for s in sets:
+        u |= s
+    return u
