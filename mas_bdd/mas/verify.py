@@ -10,15 +10,16 @@ given); everything else is rebuilt here from the problem: the agents' abstractio
 code of :mod:`mas_bdd.synthesis` runs, so a bug there cannot hide itself.
 
 From the initial state (every agent's initial cell and first automaton state, the
-memory's initial value) the closed loop's reachable states are computed, and on them:
+memory's initial value) the closed loop's reachable states are computed, and on them, in
+this order (the first violated property gives the counterexample that is shown first):
 
-* ``deadlock``: every reachable state has an allowed input admissible for every agent
-  (and the memory a next value);
 * ``admissible``: every input allowed at a reachable state is admissible for every agent
   (its successors stay on the grid, where the abstraction is defined);
 * ``safety`` (per barrier pair): no reachable pair of cells lies outside ``Ŝ_ij``;
 * ``avoid`` (per agent and atom its task forbids for ever): no reachable cell meets the
   atom's region;
+* ``deadlock``: every reachable state has an allowed input admissible for every agent
+  (and the memory a next value) — after a violation above, often its consequence;
 * ``acceptance`` (per agent): no reachable infinite path violates the agent's acceptance
   condition (a fair-cycle check per rejected (stay, often) pair).
 
@@ -30,7 +31,9 @@ synchronised on ``m``: each agent's reachable set, deadlocks, regions and accept
 computed on its own loop; a pair (i, j) can only meet outside ``Ŝ_ij`` if
 ``∃ m, x_i, x_j. Reach_i ∧ Reach_j ∧ ¬Ŝ_ij``, and only such a pair is checked again on the
 loop of the two agents (exact, and the counterexample).  The joint state space is never
-built in that mode.
+built in that mode.  Its verdicts are the joint loop's, with one exception: when every
+run of some agent gets stuck by some step (a deadlock, which is reported), a verdict on
+another agent may be about a later step, which the joint loop never reaches.
 """
 
 from __future__ import annotations
@@ -53,7 +56,7 @@ from mas_bdd.synthesis import Controller, Memory
 __all__ = ["Counterexample", "Mode", "Step", "Verdict", "Verification", "VerificationError",
            "abstractions", "verify", "verify_controller"]
 
-PROPERTIES = ("deadlock", "admissible", "safety", "avoid", "acceptance")
+PROBE = 4  # steps from the start on which a controller is first checked for a product
 
 
 class Mode(Enum):
@@ -133,8 +136,7 @@ def verify_controller(problem: Problem, controller: Controller, memory: Memory |
     tasks = [task_of(a, m, q, aut) for a, m, (q, aut) in zip(problem.agents, models, automata,
                                                              strict=True)]
     _check_shape(ctx, controller, memory, tasks)
-    relation = controller.relation
-    parts, why = _projections(ctx, relation, memory, tasks)
+    parts, why = _projections(ctx, controller, memory, tasks)
     wanted = None if mode is None else Mode(mode)
     if wanted is Mode.PER_AGENT and parts is None:
         raise VerificationError(f"per-agent mode does not apply: {why}")
@@ -143,7 +145,7 @@ def verify_controller(problem: Problem, controller: Controller, memory: Memory |
         verdicts, reachable = _per_agent(ctx, tasks, parts, memory, safe)
         used = Mode.PER_AGENT
     else:
-        verdicts, reachable = _joint(ctx, tasks, relation, memory, safe)
+        verdicts, reachable = _joint(ctx, tasks, controller.parts, memory, safe)
         used = Mode.JOINT
         if parts is not None:
             why = "joint mode was asked for"
@@ -154,16 +156,16 @@ def verify_controller(problem: Problem, controller: Controller, memory: Memory |
 Safe = tuple[str, int, int, BDDNode]  # a barrier's name, its agents' indices and Ŝ_ij
 
 
-def _joint(ctx: Context, tasks: Sequence[Task], relation: BDDNode, memory: Memory | None,
-           safe: Sequence[Safe]) -> tuple[list[Verdict], dict[str, int]]:
-    """The properties on the closed loop of all agents."""
-    whole = Loop(ctx, tasks, relation, memory).reach()
-    verdicts = [_deadlock([whole]), _admissible([whole])]
+def _joint(ctx: Context, tasks: Sequence[Task], parts: Sequence[BDDNode],
+           memory: Memory | None, safe: Sequence[Safe]) -> tuple[list[Verdict], dict[str, int]]:
+    """The properties on the closed loop of all agents (the controller's parts)."""
+    whole = Loop(ctx, tasks, parts, memory).reach()
+    verdicts = [_admissible([whole])]
     verdicts += [_finite("safety", name, [(whole, whole.states & ~s)], OUTSIDE)
                  for name, _, _, s in safe]
     verdicts += [_finite("avoid", f"{t.name}: {atom}", [(whole, whole.states & cells)], MEETS)
                  for t in tasks for atom, cells in t.forbidden.items()]
-    verdicts += [_acceptance(whole, t) for t in tasks]
+    verdicts += [_deadlock([whole]), *(_acceptance(whole, t) for t in tasks)]
     return verdicts, {"joint": whole.count()}
 
 
@@ -172,19 +174,19 @@ def _per_agent(ctx: Context, tasks: Sequence[Task], parts: Sequence[BDDNode],
                ) -> tuple[list[Verdict], dict[str, int]]:
     """The properties on each agent's own loop, pairs on the two agents' loop only where
     their reachable cells meet outside ``Ŝ_ij`` at one memory value."""
-    own = [Loop(ctx, [t], p, memory).reach() for t, p in zip(tasks, parts, strict=True)]
-    verdicts = [_deadlock(own), _admissible(own)]
+    own = [Loop(ctx, [t], [p], memory).reach() for t, p in zip(tasks, parts, strict=True)]
+    verdicts = [_admissible(own)]
     for name, i, j, s in safe:
         cells = [ctx.exist(own[k].states, [tasks[k].q]) for k in (i, j)]
         if cells[0] & cells[1] & ~s == ctx.false:
             verdicts.append(Verdict("safety", name, True, "no reachable cells of the two agents "
                                     "at one memory value lie outside Ŝ"))
             continue
-        pair = Loop(ctx, [tasks[i], tasks[j]], parts[i] & parts[j], memory).reach()
+        pair = Loop(ctx, [tasks[i], tasks[j]], [parts[i] & parts[j]], memory).reach()
         verdicts.append(_finite("safety", name, [(pair, pair.states & ~s)], OUTSIDE))
     verdicts += [_finite("avoid", f"{t.name}: {atom}", [(r, r.states & cells)], MEETS)
                  for t, r in zip(tasks, own, strict=True) for atom, cells in t.forbidden.items()]
-    verdicts += [_acceptance(r, t) for r, t in zip(own, tasks, strict=True)]
+    verdicts += [_deadlock(own), *(_acceptance(r, t) for r, t in zip(own, tasks, strict=True))]
     return verdicts, {t.name: r.count() for t, r in zip(tasks, own, strict=True)}
 
 
@@ -227,7 +229,7 @@ def _deadlock(cases: Sequence[Reached]) -> Verdict:
     stuck = []
     for r in cases:
         loop, ctx = r.loop, r.loop.ctx
-        bad = r.states & ~ctx.and_exists(loop.allowed, _admissible_inputs(loop), loop.inputs)
+        bad = r.states & ~ctx.and_exists(r.allowed, _admissible_inputs(loop), loop.inputs)
         if loop.memory is not None:
             m_post = ctx.post(loop.memory.var)
             bad |= r.states & ~ctx.exist(loop.memory.transitions & ctx.valid([m_post]),
@@ -241,7 +243,7 @@ def _deadlock(cases: Sequence[Reached]) -> Verdict:
 
 def _admissible(cases: Sequence[Reached]) -> Verdict:
     """No input allowed at a reachable state is inadmissible for an agent."""
-    bad = [(r, r.states & r.loop.allowed & ~_admissible_inputs(r.loop)) for r in cases]
+    bad = [(r, r.allowed & ~_admissible_inputs(r.loop)) for r in cases]
     return _finite("admissible", "", bad, (
         "every input allowed at a reachable state is admissible for every agent",
         "an allowed input at a reachable state takes an agent off its grid"),
@@ -292,10 +294,12 @@ def _check_shape(ctx: Context, controller: Controller, memory: Memory | None,
                                     f"{sorted(stray)[:4]}")
 
 
-def _projections(ctx: Context, relation: BDDNode, memory: Memory | None,
+def _projections(ctx: Context, controller: Controller, memory: Memory | None,
                  tasks: Sequence[Task]) -> tuple[list[BDDNode] | None, str]:
     """Each agent's projection ``C_k(x_k, q_k, m, u_k)`` when the controller is their
-    conjunction and the memory a function of itself, else None; and why."""
+    conjunction and the memory a function of itself, else None; and why.  The union of
+    a joint controller's parts can be far larger than the parts, and slow to build: most
+    joint controllers are told apart on a few states first."""
     if memory is not None:
         m, m_post = memory.var, ctx.post(memory.var)
         reads = ctx.support_vars(memory.transitions) - {m.name, m_post.name}
@@ -306,15 +310,34 @@ def _projections(ctx: Context, relation: BDDNode, memory: Memory | None,
             return None, f"the memory's update is not a function of {m.name!r}"
     own = [[*t.state, t.model.u] for t in tasks]
     everything = [v for vs in own for v in vs]
-    c = relation & ctx.valid(everything + ([] if memory is None else [memory.var]))
-    parts = [ctx.exist(c, [v for v in everything if v not in vs]) for vs in own]
-    product = ctx.true
-    for p in parts:
-        product &= p
-    if product != c:
+    valid = ctx.valid(everything + ([] if memory is None else [memory.var]))
+    if len(tasks) > 1:
+        # a product's restriction to a product set of states is a product: the hull of
+        # the states a few steps from the start is a cheap one to try first
+        near = _union(ctx, Loop(ctx, tasks, controller.parts, memory).layers(PROBE))
+        hull = ctx.true
+        for t in tasks:
+            hull &= ctx.exist(near, [v for u in tasks if u is not t for v in u.state])
+        if not _is_product(ctx, _union(ctx, [p & hull for p in controller.parts]) & valid,
+                           own, everything):
+            return None, (f"the controller is not the conjunction of its per-agent "
+                          f"projections (already on the states {PROBE} steps from the start)")
+    c = controller.relation & valid
+    if not _is_product(ctx, c, own, everything):
         return None, "the controller is not the conjunction of its per-agent projections"
-    return parts, ("the controller is the conjunction of its per-agent projections and the "
-                   "memory a function of itself")
+    return [ctx.exist(c, [v for v in everything if v not in vs]) for vs in own], (
+        "the controller is the conjunction of its per-agent projections and the memory a "
+        "function of itself")
+
+
+def _is_product(ctx: Context, u: BDDNode, groups: Sequence[Sequence[IntVar]],
+                everything: Sequence[IntVar]) -> bool:
+    """Whether ``u`` is the conjunction of its projections onto each group of variables
+    (with whatever variables ``u`` reads outside ``everything``, the memory)."""
+    product = ctx.true
+    for vs in groups:
+        product &= ctx.exist(u, [v for v in everything if v not in vs])
+    return product == u
 
 
 def _safe_sets(problem: Problem, tasks: Sequence[Task]) -> list[Safe]:

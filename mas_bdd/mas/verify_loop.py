@@ -46,10 +46,13 @@ class Counterexample:
 
 
 class Loop:
-    """The closed loop of ``tasks``' agents under ``allowed`` (over their states, the
-    memory and their inputs) and ``memory``."""
+    """The closed loop of ``tasks``' agents under the controller whose relation (over
+    their states, the memory and their inputs) is the union of ``parts``, and ``memory``.
+    The union is never built: it is taken of the parts restricted to the states at hand,
+    which stays small where a controller's parts are large (the layers of a progress
+    controller)."""
 
-    def __init__(self, ctx: Context, tasks: Sequence[Task], allowed: BDDNode,
+    def __init__(self, ctx: Context, tasks: Sequence[Task], parts: Sequence[BDDNode],
                  memory: Memory | None) -> None:
         self.ctx, self.tasks, self.memory = ctx, tuple(tasks), memory
         self.inputs = [t.model.u for t in tasks]
@@ -57,7 +60,8 @@ class Loop:
         if memory is not None:
             self.state.append(memory.var)
         self.valid = ctx.valid(self.state)
-        self.allowed = allowed & ctx.valid(self.inputs)
+        self.parts = tuple(parts)
+        self.valid_inputs = ctx.valid(self.inputs)
         values = {v: x for t in tasks for v, x in t.initial.items()}
         if memory is not None:
             values[memory.var] = memory.initial
@@ -75,10 +79,17 @@ class Loop:
         """Some state of a non-empty set."""
         return dict(zip(self.state, next(self.ctx.values(u, self.state)), strict=True))
 
+    def allowed_at(self, s: BDDNode) -> BDDNode:
+        """``(s, u)``: the states ``s`` with their allowed inputs."""
+        w = self.ctx.false
+        for part in self.parts:
+            w |= s & part
+        return w & self.valid_inputs
+
     def image(self, s: BDDNode) -> BDDNode:
         """The successors of the states ``s``."""
         ctx = self.ctx
-        w = s & self.allowed
+        w = self.allowed_at(s)
         if self.memory is not None:
             w = ctx.and_exists(w, self.memory.transitions, [self.memory.var])
         for t in self.tasks:
@@ -86,20 +97,30 @@ class Loop:
             w = ctx.and_exists(w, t.delta, [t.q])
         return ctx.unprime(w, self.state) & self.valid
 
-    def reach(self) -> Reached:
-        """The reachable states, by distance from the initial state."""
+    def layers(self, steps: int | None = None) -> list[BDDNode]:
+        """The states reachable in at most ``steps`` steps (all by default), by distance
+        from the initial state (disjoint sets)."""
         layers, seen, frontier = [self.initial], self.initial, self.initial
-        while True:
+        while steps is None or len(layers) <= steps:
             frontier = self.image(frontier) & ~seen
             if frontier == self.ctx.false:
-                return Reached(self, layers, seen)
+                break
             layers.append(frontier)
             seen |= frontier
+        return layers
+
+    def reach(self) -> Reached:
+        """The reachable states, by distance from the initial state."""
+        layers = self.layers()
+        states = self.ctx.false
+        for layer in layers:
+            states |= layer
+        return Reached(self, layers, states)
 
     def moves(self, s: State, s_next: State) -> State:
         """An allowed input that takes ``s`` to ``s_next``."""
         ctx = self.ctx
-        w = ctx.restrict(self.allowed, s)
+        w = ctx.restrict(self.allowed_at(self.point(s)), s)
         for t in self.tasks:
             ends = {**{v: s[v] for v in t.model.x},
                     **{ctx.post(v): s_next[v] for v in t.model.x}}
@@ -125,13 +146,14 @@ class Loop:
 
 class Reached:
     """The reachable part of a :class:`Loop`: its states in ``layers`` by distance from
-    the initial state, their union ``states``, and the edges between them ``E(s, s')``
-    (the inputs quantified), on which predecessors and images are one quantification."""
+    the initial state, their union ``states``, the allowed inputs there ``allowed(s, u)``
+    and the edges between them ``E(s, s')`` (the inputs quantified), on which
+    predecessors and images are one quantification."""
 
     def __init__(self, loop: Loop, layers: list[BDDNode], states: BDDNode) -> None:
         self.loop, self.layers, self.states = loop, layers, states
         ctx = loop.ctx
-        w = states & loop.allowed
+        self.allowed = w = loop.allowed_at(states)
         if loop.memory is not None:
             w &= loop.memory.transitions
         for t in loop.tasks:
