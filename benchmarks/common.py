@@ -18,7 +18,7 @@ from mas_bdd.bench.machine import machine_info
 
 ROOT = Path(__file__).resolve().parents[1]
 MARK = "BENCHMARK-RESULT "
-__all__ = ["MARK", "ROOT", "machine_info", "run_fresh"]
+__all__ = ["MARK", "ROOT", "finish", "heading", "machine_info", "run_fresh", "write_results"]
 
 
 def run_fresh(script: Path, args: list[str], timeout: float) -> dict[str, Any]:
@@ -49,3 +49,19 @@ def write_results(out: Path, name: str, data: dict[str, Any], markdown: str) -> 
     paths[0].write_text(json.dumps(data, indent=2) + "\n")
     paths[1].write_text(markdown)
     return paths
+
+
+def finish(out: Path, name: str, argv: list[str] | None, markdown: Any, **data: Any) -> int:
+    """Write ``out/name.json`` and ``.md`` of ``data`` with the command and the machine
+    (``markdown`` renders the data), print their paths; the exit status 0."""
+    data = {"command": f"python benchmarks/{name}.py " + " ".join(argv or sys.argv[1:]),
+            "machine": machine_info(ROOT), **data}
+    for path in write_results(out, name, data, markdown(data)):
+        print(path)
+    return 0
+
+
+def heading(data: dict[str, Any], title: str) -> list[str]:
+    """The first lines of a results page: its title, the command, machine and commit."""
+    return [f"# {title}", "", f"`{data['command']}` on {data['machine']['platform']}, "
+            f"commit {data['machine'].get('commit', '?')}, {data['machine']['date']}.", ""]

@@ -361,8 +361,11 @@ def check_counterexample(ex: Explicit, v: Verification, prop: str, subject: str)
 
 
 def check_all(ex: Explicit, v: Verification) -> None:
-    """Every verdict as the explicit loop has it, every counterexample a real one."""
+    """Every verdict as the explicit loop has it, every counterexample a real one, and
+    in joint mode as many reachable states."""
     assert outcome(v) == ex.verdicts()
+    if v.mode is Mode.JOINT:
+        assert v.reachable == {"joint": len(ex.explore()[0])}
     for d in v.violated():
         check_counterexample(ex, v, d.property, d.subject)
 
@@ -505,21 +508,34 @@ def both_modes(ex: Explicit) -> Verification:
 
 
 # ---------------------------------------------------------------------------- tests
-@pytest.mark.parametrize("name, method, mode", [
-    ("paper-2-agents", "proposed", Mode.JOINT),
-    ("paper-2-agents", "monolithic", Mode.JOINT),
-    ("stabilise-1-agent", "proposed", Mode.PER_AGENT),  # F G home: co-Büchi
-    ("patrol-1-agent", "monolithic", Mode.PER_AGENT),  # G F a & G F b: Büchi
-    ("patrol-automaton-1-agent", "proposed", Mode.PER_AGENT),  # cells with both letters
+@pytest.mark.parametrize("name, method, mode, start", [
+    ("paper-2-agents", "proposed", Mode.JOINT, None),
+    ("paper-2-agents", "monolithic", Mode.JOINT, None),
+    ("stabilise-1-agent", "proposed", Mode.PER_AGENT, None),  # F G home: co-Büchi
+    ("patrol-1-agent", "monolithic", Mode.PER_AGENT, None),  # G F a & G F b: Büchi
+    ("patrol-1-agent", "proposed", Mode.PER_AGENT, "[9, 9]"),  # the first letter has a
+    ("patrol-automaton-1-agent", "proposed", Mode.PER_AGENT, None),  # cells with both letters
 ])
-def test_synthesised_controllers_verify(name, method, mode, paper):
+def test_synthesised_controllers_verify(name, method, mode, start, paper, tmp_path):
+    text = (SPECS / f"{name}.toml").read_text()
+    if start is not None:  # start elsewhere: in region a, whose letter moves the automaton
+        path = tmp_path / "spec.toml"
+        path.write_text(text.replace("initial = [5, 0]", f"initial = {start}"))
+        problem = load_spec(path)
+        aut = synthesize(problem, method).agents[0].automaton
+        assert aut.step(aut.initial, {"a": True, "b": False, "obs1": False,
+                                      "obs2": False}) != aut.initial
+    else:
+        problem = load_spec(SPECS / f"{name}.toml")
     result = paper if (name, method) == ("paper-2-agents", "proposed") else synthesize(
-        load_spec(SPECS / f"{name}.toml"), method)
+        problem, method)
     v = verify(result)
     assert v.verified, v.violated()
     assert v.mode is mode
     if len(result.problem.agents) == 1:
-        assert outcome(v) == explicit(result).verdicts()
+        ex = explicit(result)
+        assert outcome(v) == ex.verdicts()
+        assert v.reachable == {result.problem.agents[0].name: len(ex.explore()[0])}
 
 
 def test_growth_bound_abstraction_verifies(tmp_path_factory):

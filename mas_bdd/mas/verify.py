@@ -136,19 +136,18 @@ def verify_controller(problem: Problem, controller: Controller, memory: Memory |
     tasks = [task_of(a, m, q, aut) for a, m, (q, aut) in zip(problem.agents, models, automata,
                                                              strict=True)]
     _check_shape(ctx, controller, memory, tasks)
-    parts, why = _projections(ctx, controller, memory, tasks)
     wanted = None if mode is None else Mode(mode)
+    parts, why = ((None, "joint mode was asked for") if wanted is Mode.JOINT else
+                  _projections(ctx, controller, memory, tasks))
     if wanted is Mode.PER_AGENT and parts is None:
         raise VerificationError(f"per-agent mode does not apply: {why}")
     safe = _safe_sets(problem, tasks)
-    if parts is not None and wanted is not Mode.JOINT:
+    if parts is not None:
         verdicts, reachable = _per_agent(ctx, tasks, parts, memory, safe)
         used = Mode.PER_AGENT
     else:
         verdicts, reachable = _joint(ctx, tasks, controller.parts, memory, safe)
         used = Mode.JOINT
-        if parts is not None:
-            why = "joint mode was asked for"
     return Verification(used, why, tuple(verdicts), reachable, time.perf_counter() - start)
 
 
