@@ -5,9 +5,9 @@ states and a memory ``m`` (with its update ``M(s, m, m')`` and initial value, ta
 given); everything else is rebuilt here from the problem: the agents' abstractions
 ``T_i`` (:class:`~mas_bdd.abstraction.SymbolicModel`), their automata's edge relations
 ``Δ_i`` on the atoms' labels and the initial automaton states
-(:mod:`mas_bdd.mas.verify_task`), and the barriers' safe sets ``Ŝ_ij``
-(:func:`~mas_bdd.mas.barrier.pair_terms`).  No fixpoint, game, product or controller
-code of :mod:`mas_bdd.synthesis` runs, so a bug there cannot hide itself.
+(:mod:`mas_bdd.mas.verify_task`), and the barriers' safe sets ``Ŝ_ij`` from their
+definition.  No fixpoint, game, product or controller code of :mod:`mas_bdd.synthesis`
+runs, nor the barrier code the methods prune with, so a bug there cannot hide itself.
 
 From the initial state (every agent's initial cell and first automaton state, the
 memory's initial value) the closed loop's reachable states are computed, and on them, in
@@ -43,9 +43,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import Enum
 
+import numpy as np
+
 from mas_bdd.abstraction import SymbolicModel
+from mas_bdd.abstraction.grid import wrapped_gap
 from mas_bdd.automata import Automaton
-from mas_bdd.mas.barrier import BarrierError, pair_terms
 from mas_bdd.mas.pipeline import Result
 from mas_bdd.mas.problem import Problem
 from mas_bdd.mas.verify_loop import Counterexample, Loop, Reached, Step
@@ -57,6 +59,7 @@ __all__ = ["Counterexample", "Mode", "Step", "Verdict", "Verification", "Verific
            "abstractions", "verify", "verify_controller"]
 
 PROBE = 4  # steps from the start on which a controller is first checked for a product
+TOL = 1e-9  # distances of cell centres closer than this to the margin count as at it
 
 
 class Mode(Enum):
@@ -340,18 +343,32 @@ def _is_product(ctx: Context, u: BDDNode, groups: Sequence[Sequence[IntVar]],
 
 
 def _safe_sets(problem: Problem, tasks: Sequence[Task]) -> list[Safe]:
-    """(name, i, j, Ŝ_ij) for every barrier."""
+    """(name, i, j, Ŝ_ij) for every barrier, from the definition (not the barrier code the
+    methods prune with): the cells whose centres are at least ``d + L·η_max/2`` apart in
+    the ∞-norm of the positions, the shorter way round a periodic dimension; η_max is the
+    widest cell of either agent on a position dimension."""
     index = {t.name: k for k, t in enumerate(tasks)}
     out = []
     for b in problem.barriers:
         i, j = index[b.first], index[b.second]
-        ai, aj = problem.agents[i], problem.agents[j]
-        try:
-            terms = pair_terms(b, tasks[i].model, ai.position_dims, tasks[j].model,
-                               aj.position_dims, problem.alpha_fn())
-        except BarrierError as e:
-            raise VerificationError(f"barrier {b.first}-{b.second}: {e}") from None
-        out.append((f"{b.first}-{b.second}", i, j, terms.safe))
+        (ai, mi), (aj, mj) = ((problem.agents[k], tasks[k].model) for k in (i, j))
+        if len(ai.position_dims) != len(aj.position_dims):
+            raise VerificationError(f"barrier {b.first}-{b.second}: the agents have different "
+                                    "numbers of position dimensions")
+        eta = max([mi.grid.eta[d] for d in ai.position_dims] +
+                  [mj.grid.eta[d] for d in aj.position_dims])
+        margin = b.distance + b.lipschitz * eta / 2
+        safe = mi.ctx.false
+        for di, dj in zip(ai.position_dims, aj.position_dims, strict=True):
+            period = mi.grid.periodic[di]
+            if (period is None) != (mj.grid.periodic[dj] is None):
+                raise VerificationError(f"barrier {b.first}-{b.second}: position dimensions "
+                                        f"{di} and {dj} are not both periodic")
+            ci = mi.grid.lower[di] + np.arange(mi.grid.shape[di]) * mi.grid.eta[di]
+            cj = mj.grid.lower[dj] + np.arange(mj.grid.shape[dj]) * mj.grid.eta[dj]
+            gap = wrapped_gap(ci[:, None] - cj[None, :], period)
+            safe |= mi.ctx.table([mi.x[di], mj.x[dj]], gap >= margin - TOL)
+        out.append((f"{b.first}-{b.second}", i, j, safe))
     return out
 
 
