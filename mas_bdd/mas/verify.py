@@ -58,7 +58,8 @@ from mas_bdd.synthesis import Controller, Memory
 __all__ = ["Counterexample", "Mode", "Step", "Verdict", "Verification", "VerificationError",
            "abstractions", "verify", "verify_controller"]
 
-PROBE = 4  # steps from the start on which a controller is first checked for a product
+PROBE, PROBE_NODES = 4, 20_000  # steps (and BDD nodes) from the start on which a
+# controller is first checked for a product
 TOL = 1e-9  # distances of cell centres closer than this to the margin count as at it
 
 
@@ -218,20 +219,18 @@ def _finite(prop: str, subject: str, cases: Sequence[tuple[Reached, BDDNode]],
     return Verdict(prop, subject, True, what[0])
 
 
-def _admissible_inputs(loop: Loop) -> BDDNode:
-    """``(s, u)``: u admissible for every agent at s."""
-    adm = loop.ctx.true
-    for t in loop.tasks:
-        adm &= t.model.admissible
-    return adm
-
-
 def _deadlock(cases: Sequence[Reached]) -> Verdict:
-    """No reachable state without an allowed admissible input or a next memory value."""
+    """No reachable state without an allowed input admissible for every agent, or
+    without a next memory value.  Each agent's admissibility is conjoined and its input
+    quantified in turn: their conjunction alone can be exponential in the number of
+    agents (with every input above every position, as the interleaved layout has it)."""
     stuck = []
     for r in cases:
         loop, ctx = r.loop, r.loop.ctx
-        bad = r.states & ~ctx.and_exists(r.allowed, _admissible_inputs(loop), loop.inputs)
+        live = r.allowed
+        for t in loop.tasks:
+            live = ctx.and_exists(live, t.model.admissible, [t.model.u])
+        bad = r.states & ~live
         if loop.memory is not None:
             m_post = ctx.post(loop.memory.var)
             bad |= r.states & ~ctx.exist(loop.memory.transitions & ctx.valid([m_post]),
@@ -245,7 +244,12 @@ def _deadlock(cases: Sequence[Reached]) -> Verdict:
 
 def _admissible(cases: Sequence[Reached]) -> Verdict:
     """No input allowed at a reachable state is inadmissible for an agent."""
-    bad = [(r, r.allowed & ~_admissible_inputs(r.loop)) for r in cases]
+    bad = []
+    for r in cases:
+        off = r.loop.ctx.false
+        for t in r.loop.tasks:
+            off |= r.allowed & ~t.model.admissible
+        bad.append((r, off))
     return _finite("admissible", "", bad, (
         "every input allowed at a reachable state is admissible for every agent",
         "an allowed input at a reachable state takes an agent off its grid"),
@@ -315,8 +319,10 @@ def _projections(ctx: Context, controller: Controller, memory: Memory | None,
     valid = ctx.valid(everything + ([] if memory is None else [memory.var]))
     if len(tasks) > 1:
         # a product's restriction to a product set of states is a product: the hull of
-        # the states a few steps from the start is a cheap one to try first
-        near = _union(ctx, Loop(ctx, tasks, controller.parts, memory).layers(PROBE))
+        # the states a few steps from the start is a cheap one to try first (while
+        # small: the joint states of many agents with wide tubes are not)
+        loop = Loop(ctx, tasks, controller.parts, memory)
+        near = _union(ctx, loop.layers(PROBE, PROBE_NODES))
         hull = ctx.true
         for t in tasks:
             hull &= ctx.exist(near, [v for u in tasks if u is not t for v in u.state])

@@ -97,11 +97,13 @@ class Loop:
             w = ctx.and_exists(w, t.delta, [t.q])
         return ctx.unprime(w, self.state) & self.valid
 
-    def layers(self, steps: int | None = None) -> list[BDDNode]:
+    def layers(self, steps: int | None = None, nodes: int | None = None) -> list[BDDNode]:
         """The states reachable in at most ``steps`` steps (all by default), by distance
-        from the initial state (disjoint sets)."""
+        from the initial state (disjoint sets); with ``nodes``, only until their union
+        has more BDD nodes."""
         layers, seen, frontier = [self.initial], self.initial, self.initial
-        while steps is None or len(layers) <= steps:
+        while (steps is None or len(layers) <= steps) and (nodes is None
+                                                           or len(seen) <= nodes):
             frontier = self.image(frontier) & ~seen
             if frontier == self.ctx.false:
                 break
