@@ -10,14 +10,17 @@ from mas_bdd.io import SpecError, load_spec
 from mas_bdd.ltl import Formula, LTLSyntaxError, holds_on_lasso, parse
 from mas_bdd.mas import (
     Agent,
+    Condition,
     Layout,
     Method,
     PairBarrier,
     Problem,
     ProblemError,
     Result,
+    Verification,
     all_pairs,
     synthesize,
+    verify,
 )
 from mas_bdd.sim import Simulation, simulate
 from mas_bdd.symbolic import Context, IntVar
@@ -30,6 +33,7 @@ __all__ = [
     "Affine",
     "Agent",
     "Automaton",
+    "Condition",
     "Context",
     "Controller",
     "ControllerKind",
@@ -51,6 +55,7 @@ __all__ = [
     "SpecError",
     "SymbolicModel",
     "TranslationError",
+    "Verification",
     "all_pairs",
     "holds_on_lasso",
     "load_spec",
@@ -58,5 +63,6 @@ __all__ = [
     "simulate",
     "single_integrator",
     "synthesize",
+    "verify",
     "translate",
 ]

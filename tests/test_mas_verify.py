@@ -638,3 +638,37 @@ def test_controller_files_verify_on_the_command_line(paper, tmp_path, capsys):
     damaged.write_bytes(good.read_bytes()[:1000])
     assert main(["verify", str(PAPER), "--controller", str(damaged)]) == 2
     assert "corrupt" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------------------- sequential
+@pytest.mark.parametrize("name", ["paper-3-agents", "patrol-reach-2-agents",
+                                  "heterogeneous-2-agents"])
+def test_sequential_controllers_verify_per_agent(name):
+    result = synthesize(load_spec(SPECS / f"{name}.toml"), "sequential")
+    assert result.realizable, result.message
+    v = verify(result)
+    assert v.verified, v.violated()
+    assert v.mode is Mode.PER_AGENT
+    joint = verify(result, "joint")
+    assert joint.verified and outcome(joint) == outcome(v)
+
+
+@pytest.fixture(scope="module")
+def sequential() -> Result:
+    return synthesize(load_spec(SPECS / "paper-2-agents.toml"), "sequential")
+
+
+@pytest.mark.parametrize("kind", ["avoid", "safety"])
+def test_sequential_mutants_are_caught(sequential, kind):
+    # one extra input for a1 at one state of the plan, in a1's own clock-indexed part (a
+    # step back is no cycle here: the clock has moved on)
+    ex = explicit(sequential)
+    ctx, c = sequential.ctx, sequential.controller
+    groups = [[*p.state, p.model.u] for p in sequential.agents]
+    parts = [ctx.exist(c.relation, [v for g in groups for v in g if v not in mine])
+             for mine in groups]
+    s, u, subject = MUTANTS[kind](ex, run(ex, 16), free=0)
+    mutant = product(ex, [parts[0] | ex.own(0, s, u[0]), parts[1]])
+    v = both_modes(mutant)
+    check_all(mutant, v)
+    assert not outcome(v)[kind, subject]

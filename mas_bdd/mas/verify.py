@@ -48,8 +48,8 @@ import numpy as np
 from mas_bdd.abstraction import SymbolicModel
 from mas_bdd.abstraction.grid import wrapped_gap
 from mas_bdd.automata import Automaton
-from mas_bdd.mas.pipeline import Result
 from mas_bdd.mas.problem import Problem
+from mas_bdd.mas.result import Result
 from mas_bdd.mas.verify_loop import Counterexample, Loop, Reached, Step
 from mas_bdd.mas.verify_task import Task, VerificationError, task_of
 from mas_bdd.symbolic import BDDNode, Context, IntVar
