@@ -10,6 +10,13 @@ boxes is related to the sampled system by a feedback refinement relation (Thm. V
 As in SCOTS (Rungger, Zamani, HSCC 2016) the centre and the radius are integrated with
 RK4, so the boxes are sound up to RK4's error, which ``substeps`` makes small.
 
+Two declarations let the abstraction skip work without changing its boxes. A dimension
+in ``invariant`` is one that ``f`` does not read (a robot's position): the flow then
+commutes with shifts along it, ``φ(τ, x + s e_d, u) = φ(τ, x, u) + s e_d``, so reach boxes
+need integrating once per cell of the other dimensions (:meth:`Continuous.refute_invariance`
+tests the claim on random shifts). ``affine`` gives ``f(x, u) = A(u) x + b(u)`` in closed
+form: the flow is then the exact ``e^{A τ} x + ∫₀^τ e^{A s} b ds`` instead of RK4.
+
 Cells are half-open, so on a dimension that evolves on its own (its row of ``L(u)`` is
 zero off the diagonal and it has no disturbance: ``ẋ_d = g(x_d, u)``, a 1-D flow, which
 preserves order) the image of ``[a, b)`` is ``[φ(a), φ(b))``: the box is open above there,
@@ -27,6 +34,7 @@ from mas_bdd.abstraction.dynamics import ReachBoxes
 
 VectorField = Callable[[np.ndarray, np.ndarray], np.ndarray]
 JacobianBound = Callable[[np.ndarray], np.ndarray]
+AffineField = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 CHUNK_POINTS = 1 << 15  # (input, cell) pairs integrated at once: bounds working memory
 
@@ -43,6 +51,22 @@ def _rk4(
         k4 = rhs(x + h * k3)
         x = x + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
     return x
+
+
+def expm(m: np.ndarray) -> np.ndarray:
+    """Matrix exponential of small square matrices (stacked on leading axes): Taylor
+    series after scaling by a power of two, then squaring back."""
+    m = np.asarray(m, dtype=float)
+    norm = float(np.abs(m).sum(axis=-1).max(initial=0.0))
+    halvings = max(0, int(np.ceil(np.log2(norm))) + 1) if norm > 0 else 0
+    a = m / 2.0**halvings
+    out = term = np.broadcast_to(np.eye(m.shape[-1]), m.shape)
+    for k in range(1, 20):
+        term = term @ a / k
+        out = out + term
+    for _ in range(halvings):
+        out = out @ out
+    return out
 
 
 @dataclass(frozen=True)
@@ -64,6 +88,8 @@ class Continuous:
     input_dim: int
     disturbance: float | Sequence[float] = 0.0
     substeps: int = 5
+    invariant: tuple[int, ...] = ()
+    affine: AffineField | None = None
 
     def __post_init__(self) -> None:
         for name in ("state_dim", "input_dim", "substeps"):
@@ -89,6 +115,40 @@ class Continuous:
         object.__setattr__(self, "input_dim", int(self.input_dim))
         object.__setattr__(self, "substeps", int(self.substeps))
         object.__setattr__(self, "disturbance", tuple(float(v) for v in w))
+        inv = tuple(self.invariant)
+        if any(isinstance(d, bool) or not isinstance(d, int | np.integer) or not 0 <= d < n
+               for d in inv) or len(set(inv)) != len(inv):
+            raise ValueError(f"invariant must list distinct state dimensions 0..{n - 1}, "
+                             f"got {list(inv)}")
+        object.__setattr__(self, "invariant", tuple(sorted(int(d) for d in inv)))
+        if self.affine is not None and not callable(self.affine):
+            raise ValueError("affine must be a callable u -> (A(u), b(u))")
+
+    def refute_invariance(
+        self, lower: Sequence[float], upper: Sequence[float], inputs: np.ndarray,
+        samples: int = 256, seed: int = 0,
+    ) -> tuple[int, np.ndarray, np.ndarray, float] | None:
+        """A counterexample ``(d, x, u, s)`` to the declared invariance, with
+        ``f(x + s e_d, u) ≠ f(x, u)``, among random states of the box ``lower .. upper``,
+        inputs and shifts up to the box's width; None when every sample agrees."""
+        rng = np.random.default_rng(seed)
+        lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+        inputs = self._vectors(inputs, self.input_dim, "input").reshape(-1, self.input_dim)
+        x = rng.uniform(lower, upper, (samples, self.state_dim))
+        u = inputs[rng.integers(0, len(inputs), samples)]
+        base = np.asarray(self.f(x, u), dtype=float)
+        scale = np.abs(base).max(initial=0.0) + 1.0
+        for d in self.invariant:
+            width = max(float(upper[d] - lower[d]), 1.0)
+            s = rng.uniform(-width, width, samples)
+            moved = x.copy()
+            moved[:, d] += s
+            diff = np.abs(np.asarray(self.f(moved, u), dtype=float) - base).max(axis=-1)
+            bad = np.flatnonzero(~(diff <= 1e-12 * scale))
+            if bad.size:
+                i = int(bad[0])
+                return d, x[i], u[i], float(s[i])
+        return None
 
     def step(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """State after ``tau`` from ``x`` under constant ``u`` (RK4, nominal dynamics)."""
@@ -172,8 +232,11 @@ class Continuous:
         return bound
 
     def _flow(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """RK4 of the nominal dynamics over τ, with ``f``'s output checked."""
+        """The nominal dynamics over τ (exact for an affine field, else RK4), with the
+        output checked."""
         shape = (*np.broadcast_shapes(x.shape[:-1], u.shape[:-1]), self.state_dim)
+        if self.affine is not None:
+            return self._checked(x, u, shape, self._affine_flow(x, u, shape))
 
         def rhs(y: np.ndarray) -> np.ndarray:
             dy = np.asarray(self.f(y, u), dtype=float)
@@ -185,7 +248,24 @@ class Continuous:
                     f"{self.state_dim} components per state and input"
                 ) from None
 
-        out = _rk4(rhs, x, self.tau, self.substeps)
+        return self._checked(x, u, shape, _rk4(rhs, x, self.tau, self.substeps))
+
+    def _affine_flow(self, x: np.ndarray, u: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+        """``e^{Aτ} x + ∫₀^τ e^{As} b ds``, from the exponential of ``[[A, b], [0, 0]] τ``,
+        taken once per input of ``u`` before broadcasting against the states."""
+        n = self.state_dim
+        a, b = (np.asarray(v, dtype=float) for v in self.affine(u))
+        lead = u.shape[:-1]
+        m = np.zeros((*lead, n + 1, n + 1))
+        m[..., :n, :n] = np.broadcast_to(a, (*lead, n, n))
+        m[..., :n, n] = np.broadcast_to(b, (*lead, n))
+        e = expm(m * self.tau)
+        out = np.einsum("...ij,...j->...i", e[..., :n, :n], x) + e[..., :n, n]
+        return np.broadcast_to(out, shape)
+
+    def _checked(self, x: np.ndarray, u: np.ndarray, shape: tuple[int, ...],
+                 out: np.ndarray) -> np.ndarray:
+        """``out`` when every state is finite; else an error naming where it failed."""
         bad = ~np.isfinite(out).all(axis=-1)
         if bad.any():
             where = tuple(int(i) for i in np.argwhere(bad)[0])

@@ -161,10 +161,15 @@ class Grid:
         wrapped into the period on periodic dimensions, clipped to ``-1 .. shape`` on the
         others (so far-off positions stay outside without overflowing)."""
         out = np.empty(np.shape(cells), dtype=np.int64)
-        for d, (n, period) in enumerate(zip(self.shape, self.periodic, strict=True)):
-            col = cells[..., d]
-            out[..., d] = np.mod(col, n) if period is not None else np.clip(col, -1, n)
+        for d in range(self.dim):
+            out[..., d] = self.index_on(d, cells[..., d])
         return out
+
+    def index_on(self, d: int, cells: np.ndarray) -> np.ndarray:
+        """:meth:`index` of whole-number positions on dimension ``d`` alone."""
+        n = self.shape[d]
+        col = np.mod(cells, n) if self.periodic[d] is not None else np.clip(cells, -1, n)
+        return np.asarray(col).astype(np.int64)
 
     def contains(self, points: np.ndarray) -> np.ndarray:
         """Whether each point lies in a cell of the grid."""

@@ -51,9 +51,21 @@ def successor_table(
 ) -> SuccessorTable:
     """Successor cell ranges of every pair of an input and a cell of ``cells`` (a range of
     flat cell indices, all by default), computed at once with numpy."""
+    lo, hi = _reach_ranges(grid, inputs, dynamics, grid.centres_of(cells))
+    ranges = [_on_grid(grid, d, lo[..., d], hi[..., d]) for d in range(grid.dim)]
+    lo, hi, ok = (np.stack(parts, axis=-1) for parts in zip(*ranges, strict=True))
+    return SuccessorTable(lo=lo, hi=hi, admissible=ok.all(axis=-1))
+
+
+def _reach_ranges(
+    grid: Grid, inputs: np.ndarray, dynamics: Dynamics, centres: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The cells each reach box meets, as whole-number positions ``lo .. hi`` in cells
+    from the grid's first edge (neither wrapped nor clipped), shape ``(inputs, cells,
+    dim)``."""
     # the reach set of the quantiser's cell [k − SNAP, k + 1 − SNAP): shift the centres
     eta = np.asarray(grid.eta)
-    boxes = dynamics.reach_boxes(grid.centres_of(cells) - SNAP * eta, eta, inputs)
+    boxes = dynamics.reach_boxes(centres - SNAP * eta, eta, inputs)
     if not (np.isfinite(boxes.lo).all() and np.isfinite(boxes.hi).all()):
         raise ValueError("the dynamics produced a non-finite reach set (NaN or infinity)")
     s_lo = quantise(grid.to_cells(boxes.lo))
@@ -61,14 +73,21 @@ def successor_table(
     lo = np.floor(s_lo)
     hi_closed = np.broadcast_to(boxes.hi_closed, s_hi.shape)
     hi = np.where(hi_closed, np.floor(s_hi), np.ceil(s_hi) - 1)
-    hi = np.maximum(hi, lo)  # a degenerate open interval still contains its cell
-    shape = np.asarray(grid.shape)
-    if grid.wraps.any():
-        whole = grid.wraps & (hi - lo + 1 >= shape)  # covers the period: every cell
-        lo, hi = np.where(whole, 0, lo), np.where(whole, shape - 1, hi)
-    lo, hi = grid.index(lo), grid.index(hi)
-    admissible = np.all(grid.wraps | ((lo >= 0) & (hi < shape)), axis=-1)
-    return SuccessorTable(lo=lo, hi=hi, admissible=admissible)
+    return lo, np.maximum(hi, lo)  # a degenerate open interval still contains its cell
+
+
+def _on_grid(
+    grid: Grid, d: int, lo: np.ndarray, hi: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cell indices ``lo .. hi`` on dimension ``d`` (see :class:`SuccessorTable`) from
+    whole-number positions, and where the range stays on the grid there."""
+    n = grid.shape[d]
+    if grid.periodic[d] is None:
+        lo, hi = grid.index_on(d, lo), grid.index_on(d, hi)
+        return lo, hi, (lo >= 0) & (hi < n)
+    whole = hi - lo + 1 >= n  # covers the period: every cell
+    lo, hi = grid.index_on(d, np.where(whole, 0, lo)), grid.index_on(d, np.where(whole, n - 1, hi))
+    return lo, hi, np.ones(lo.shape, dtype=bool)
 
 
 @dataclass
@@ -130,6 +149,11 @@ class SymbolicModel:
             )
         if [v.card for v in x] != list(grid.shape) or u.card != len(inputs):
             raise ValueError("declared variables do not match the grid and input set")
+        invariant = tuple(getattr(dynamics, "invariant", ()))
+        if invariant:
+            transitions, admissible = _shift_invariant_relation(
+                ctx, grid, inputs, dynamics, x, u, invariant)
+            return cls(ctx, grid, inputs, dynamics, tuple(x), u, transitions, admissible)
         transitions = admissible = ctx.false
         for ks, rows in blocks(ctx, grid, x, u, chunk):
             part, adm = _block_relation(ctx, grid, inputs, dynamics, x, u, ks, rows)
@@ -184,6 +208,46 @@ def _block_relation(
         lo, hi = (np.clip(a[:, :, d], 0, var.card - 1).reshape(shape) for a in (table.lo, table.hi))
         parts.append(_successor_range(ctx, tab, ctx.post(var), lo, hi, bool(grid.wraps[d])))
     return _conjoin(parts), admissible
+
+
+def _shift_invariant_relation(
+    ctx: Context,
+    grid: Grid,
+    inputs: np.ndarray,
+    dynamics: Dynamics,
+    x: Sequence[IntVar],
+    u: IntVar,
+    invariant: Sequence[int],
+) -> tuple[BDDNode, BDDNode]:
+    """F̂ and its admissible set for dynamics that commute with shifts along the
+    ``invariant`` dimensions: the reach boxes of the cells with index 0 there, moved by
+    whole cells, are those of every cell.
+
+    Each dimension's successor range then depends on the input, the other dimensions
+    and (if invariant) its own cell only, so it is tabulated over those alone, and the
+    relation is the conjunction of these small parts.
+    """
+    rest = [d for d in range(grid.dim) if d not in invariant]
+    rest_shape = tuple(grid.shape[d] for d in rest)
+    index = np.zeros((int(np.prod(rest_shape)), grid.dim), dtype=np.int64)
+    if rest:
+        index[:, rest] = np.stack(np.unravel_index(np.arange(len(index)), rest_shape), axis=-1)
+    lo, hi = _reach_ranges(grid, inputs, dynamics, grid.centre(index))
+    parts, admissible = [], []
+    for d, var in enumerate(x):
+        low, high = (a[..., d].reshape(len(inputs), *rest_shape) for a in (lo, hi))
+        over = [u, *(x[r] for r in rest)]
+        if d in invariant:  # position k on d: the representative's range moved by k
+            k = np.arange(grid.shape[d]).reshape(1, -1, *(1,) * len(rest))
+            low, high = low[:, None] + k, high[:, None] + k
+            over.insert(1, var)
+        low, high, ok = _on_grid(grid, d, low, high)
+        tab = ctx.tabulator(over)
+        admissible.append(tab.table(ok))
+        low, high = (np.clip(a, 0, var.card - 1) for a in (low, high))
+        parts.append(_successor_range(ctx, tab, ctx.post(var), low, high, bool(grid.wraps[d])))
+    adm = _conjoin(admissible)
+    return _conjoin([adm, *parts]), adm
 
 
 def _conjoin(fs: list[BDDNode]) -> BDDNode:

@@ -50,7 +50,7 @@ def vehicle(tau: float = 0.3, disturbance: Disturbance = 0.0) -> Continuous:
     With the slip angle α = atan(tan(u2)/2): ẋ = u1 cos(α+θ)/cos α,
     ẏ = u1 sin(α+θ)/cos α, θ̇ = u1 tan u2; valid for |u2| < π/2.
     """
-    return Continuous(_vehicle_field, _vehicle_bound, tau, 3, 2, disturbance)
+    return Continuous(_vehicle_field, _vehicle_bound, tau, 3, 2, disturbance, invariant=(0, 1))
 
 
 # ------------------------------------------------------------------------ unicycle
@@ -66,7 +66,7 @@ def _unicycle_bound(u: np.ndarray) -> np.ndarray:
 def unicycle(tau: float, disturbance: Disturbance = 0.0) -> Continuous:
     """Unicycle: state (x, y, θ), input (speed v, turn rate ω); ẋ = v cos θ,
     ẏ = v sin θ, θ̇ = ω."""
-    return Continuous(_unicycle_field, _unicycle_bound, tau, 3, 2, disturbance)
+    return Continuous(_unicycle_field, _unicycle_bound, tau, 3, 2, disturbance, invariant=(0, 1))
 
 
 # ------------------------------------------------------------------------ omnidirectional
@@ -84,7 +84,7 @@ def _omni_bound(u: np.ndarray) -> np.ndarray:
 def omnidirectional(tau: float, disturbance: Disturbance = 0.0) -> Continuous:
     """Omnidirectional robot: state (x, y, θ), input (u, v, ω) with body-frame velocity
     (u, v) and turn rate ω; ẋ = u cos θ + v sin θ, ẏ = u sin θ − v cos θ, θ̇ = ω."""
-    return Continuous(_omni_field, _omni_bound, tau, 3, 3, disturbance)
+    return Continuous(_omni_field, _omni_bound, tau, 3, 3, disturbance, invariant=(0, 1))
 
 
 # ------------------------------------------------------------------------ DC-DC converter
@@ -124,6 +124,10 @@ def _dcdc_field(x: np.ndarray, u: np.ndarray) -> np.ndarray:
     return np.where(first, x @ DCDC_A[0].T, x @ DCDC_A[1].T) + DCDC_B
 
 
+def _dcdc_affine(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return np.where(_dcdc_mode_is_one(u)[..., None, None], *DCDC_A), DCDC_B
+
+
 def _dcdc_bound(u: np.ndarray) -> np.ndarray:
     return np.where(_dcdc_mode_is_one(u)[..., None, None], *DCDC_L)
 
@@ -131,7 +135,7 @@ def _dcdc_bound(u: np.ndarray) -> np.ndarray:
 def dcdc(tau: float = 0.5, disturbance: Disturbance = 0.0) -> Continuous:
     """SCOTS's DC-DC boost converter: state (inductor current, 5 × capacitor voltage),
     input the switch mode 1 or 2 (one component); ẋ = A_mode x + b, switched affine."""
-    return Continuous(_dcdc_field, _dcdc_bound, tau, 2, 1, disturbance)
+    return Continuous(_dcdc_field, _dcdc_bound, tau, 2, 1, disturbance, affine=_dcdc_affine)
 
 
 # ------------------------------------------------------------------------ integrator
@@ -147,4 +151,5 @@ def _integrator_bound(u: np.ndarray) -> np.ndarray:
 def integrator(tau: float, dim: int = 2, disturbance: Disturbance = 0.0) -> Continuous:
     """Single integrator ẋ = u in ``dim`` dimensions: the state moves by τu, and the
     reach box of a cell is exactly that cell moved (widened by τw with a disturbance)."""
-    return Continuous(_integrator_field, _integrator_bound, tau, dim, dim, disturbance)
+    return Continuous(_integrator_field, _integrator_bound, tau, dim, dim, disturbance,
+                      invariant=tuple(range(dim)))
