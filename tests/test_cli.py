@@ -245,7 +245,7 @@ def test_success_both_methods(capsys, tmp_path):
         assert set(r["times"]) == {"abstraction", "translation", "local", "compose", "global",
                                    "total"}
         assert all(isinstance(t, float) and t >= 0 for t in r["times"].values())
-        assert set(r["controller"]) == {"size", "domain", "bdd_nodes"}
+        assert set(r["controller"]) == {"size", "domain", "product_states", "bdd_nodes"}
         assert all(isinstance(v, int) and v > 0 for v in r["controller"].values())
         sim = r["simulation"]
         assert set(sim) == {"steps", "min_distance", "reached", "obstacle_hits", "visits"}

@@ -102,6 +102,14 @@ class SymbolicModel:
     u: IntVar
     transitions: BDDNode  # over x, u, x'
     admissible: BDDNode  # over x, u: inputs with a successor inside the grid
+    parts: tuple[tuple[BDDNode, tuple[IntVar, ...]], ...] = ()
+    """Conjuncts of ``transitions``, each with the pre-state variables whose post-state
+    copies no later conjunct mentions (an early-quantification schedule for
+    predecessors); empty: ``transitions`` alone, with every ``x``."""
+
+    def schedule(self) -> tuple[tuple[BDDNode, tuple[IntVar, ...]], ...]:
+        """:attr:`parts`, or ``transitions`` with all of ``x`` when there are none."""
+        return self.parts or ((self.transitions, self.x),)
 
     @property
     def x_post(self) -> tuple[IntVar, ...]:
@@ -151,9 +159,9 @@ class SymbolicModel:
             raise ValueError("declared variables do not match the grid and input set")
         invariant = tuple(getattr(dynamics, "invariant", ()))
         if invariant:
-            transitions, admissible = _shift_invariant_relation(
+            transitions, admissible, parts = _shift_invariant_relation(
                 ctx, grid, inputs, dynamics, x, u, invariant)
-            return cls(ctx, grid, inputs, dynamics, tuple(x), u, transitions, admissible)
+            return cls(ctx, grid, inputs, dynamics, tuple(x), u, transitions, admissible, parts)
         transitions = admissible = ctx.false
         for ks, rows in blocks(ctx, grid, x, u, chunk):
             part, adm = _block_relation(ctx, grid, inputs, dynamics, x, u, ks, rows)
@@ -218,14 +226,16 @@ def _shift_invariant_relation(
     x: Sequence[IntVar],
     u: IntVar,
     invariant: Sequence[int],
-) -> tuple[BDDNode, BDDNode]:
-    """F̂ and its admissible set for dynamics that commute with shifts along the
+) -> tuple[BDDNode, BDDNode, tuple[tuple[BDDNode, tuple[IntVar, ...]], ...]]:
+    """F̂, its admissible set and its parts for dynamics that commute with shifts along the
     ``invariant`` dimensions: the reach boxes of the cells with index 0 there, moved by
     whole cells, are those of every cell.
 
     Each dimension's successor range then depends on the input, the other dimensions
     and (if invariant) its own cell only, so it is tabulated over those alone, and the
-    relation is the conjunction of these small parts.
+    relation is the conjunction of these small parts.  They are also returned as a
+    quantification schedule: the other dimensions first (their parts are the smallest),
+    then the invariant ones from the last, and the admissible set.
     """
     rest = [d for d in range(grid.dim) if d not in invariant]
     rest_shape = tuple(grid.shape[d] for d in rest)
@@ -233,7 +243,8 @@ def _shift_invariant_relation(
     if rest:
         index[:, rest] = np.stack(np.unravel_index(np.arange(len(index)), rest_shape), axis=-1)
     lo, hi = _reach_ranges(grid, inputs, dynamics, grid.centre(index))
-    parts, admissible = [], []
+    parts: dict[int, BDDNode] = {}
+    admissible = []
     for d, var in enumerate(x):
         low, high = (a[..., d].reshape(len(inputs), *rest_shape) for a in (lo, hi))
         over = [u, *(x[r] for r in rest)]
@@ -245,9 +256,11 @@ def _shift_invariant_relation(
         tab = ctx.tabulator(over)
         admissible.append(tab.table(ok))
         low, high = (np.clip(a, 0, var.card - 1) for a in (low, high))
-        parts.append(_successor_range(ctx, tab, ctx.post(var), low, high, bool(grid.wraps[d])))
+        parts[d] = _successor_range(ctx, tab, ctx.post(var), low, high, bool(grid.wraps[d]))
     adm = _conjoin(admissible)
-    return _conjoin([adm, *parts]), adm
+    order = [*rest, *reversed(invariant)]
+    schedule = (*((parts[d], (x[d],)) for d in order), (adm, ()))
+    return _conjoin([adm, *parts.values()]), adm, schedule
 
 
 def _conjoin(fs: list[BDDNode]) -> BDDNode:

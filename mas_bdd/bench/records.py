@@ -26,14 +26,15 @@ STATUSES = ("ok", "unrealisable", "timeout", "out-of-memory", "error")
 POINT = ("spec", "source", "method", "gamma", "eta", "agents")
 TIME_FIELDS = tuple(f"time_{s}" for s in (*STEPS, "total"))
 FIELDS = (*POINT, "run", "status", "step", "message", *TIME_FIELDS, "time_simulate", "size",
-          "domain", "bdd_nodes", "safety_size", "peak_iterate_nodes", "peak_live_nodes",
+          "domain", "product_states", "bdd_nodes", "safety_size", "peak_iterate_nodes",
+          "peak_live_nodes",
           "min_distance", "all_reached", "peak_rss_mb", "elapsed")
 MEASURED = frozenset({*TIME_FIELDS, "time_simulate", "peak_iterate_nodes", "peak_live_nodes",
                       "peak_rss_mb", "elapsed"})
 """Fields that vary from one run of a point to the next (and between executors): the
 largest iterate of a run stopped at a cap depends on when it was stopped, the manager's
 live nodes on when Python frees BDDs."""
-COUNTS = ("size", "domain", "bdd_nodes", "safety_size")
+COUNTS = ("size", "domain", "product_states", "bdd_nodes", "safety_size")
 FINISHED = ("ok", "unrealisable")  # runs whose times are the whole synthesis
 
 

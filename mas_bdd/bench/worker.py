@@ -92,6 +92,7 @@ def execute(task: dict[str, Any], tracker: Tracker, memory: int | None = None
     ``memory`` (bytes, the process's cap) the BDD manager is capped below it, so the
     library reports the step it ran out of memory in."""
     from mas_bdd.io import load_spec, spec_error
+    from mas_bdd.io.results import domain_cells
     from mas_bdd.mas import STEPS, ProblemError, synthesize
     from mas_bdd.sim import simulate
 
@@ -122,7 +123,8 @@ def execute(task: dict[str, Any], tracker: Tracker, memory: int | None = None
                 "message": result.message}
     tracker.enter("measure")
     c = result.controller
-    out.update(size=c.size(), domain=c.domain_size(), bdd_nodes=c.bdd_nodes,
+    out.update(size=c.size(), domain=domain_cells(result), product_states=c.domain_size(),
+               bdd_nodes=c.bdd_nodes,
                safety_size=result.safety_controller().size())
     if task["simulate"]:
         tracker.enter("simulate")

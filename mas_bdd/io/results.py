@@ -25,7 +25,8 @@ def summary(result: Result, sim: Simulation | None, spec: str) -> dict[str, Any]
         "times": {**{s: round(result.times[s], 6) for s in STEPS},
                   "total": round(result.times["total"], 6)},
         "controller": None if c is None else {
-            "size": c.size(), "domain": c.domain_size(), "bdd_nodes": c.bdd_nodes,
+            "size": c.size(), "domain": domain_cells(result), "product_states": c.domain_size(),
+            "bdd_nodes": c.bdd_nodes,
         },
         "simulation": None if sim is None else {
             "steps": sim.steps,
@@ -40,6 +41,23 @@ def summary(result: Result, sim: Simulation | None, spec: str) -> dict[str, Any]
         out["failed_step"] = result.failed_step
         out["message"] = result.message
     return out
+
+
+def domain_cells(result: Result) -> int:
+    """Joint cells won from every automaton state the tasks can start in there (as SCOTS
+    and Dionysos count a domain); other memory may take any value.  The controller's
+    domain in product states (cells with automaton states) is ``domain_size``."""
+    ctx, c = result.ctx, result.controller
+    if c is None:
+        return 0
+    start = ctx.true
+    for prod in result.agents:
+        start &= prod.initial_states()
+    qs = [prod.q for prod in result.agents]
+    cells = [v for prod in result.agents for v in prod.model.x]
+    won = ctx.forall(~start | c.domain(), qs)
+    rest = [v for v in c.state if v not in cells and v not in qs]
+    return ctx.count(ctx.exist(won, rest), cells)
 
 
 def write_json(path: Path, data: Any) -> None:

@@ -32,17 +32,25 @@ class Attractor:
 
 
 def safety(game: Game, safe: BDDNode, progress: Progress | None = None) -> BDDNode:
-    """Greatest fixpoint ``νZ. safe ∧ CPre(Z)``: states that can stay in ``safe`` forever."""
+    """Greatest fixpoint ``νZ. safe ∧ CPre(Z)``: states that can stay in ``safe`` forever.
+
+    The allowed inputs that keep every successor in ``Z`` are computed once and then
+    only lose those with a successor among the states ``Z`` just dropped, as
+    ``Pre∀(Z_{k+1}) = Pre∀(Z_k) ∖ Pre∃(Z_k ∖ Z_{k+1})``: each iteration looks at the
+    removed states, not the whole relation.
+    """
     progress = progress or game.on_iteration
     z = safe & game.states()
+    keep = game.enforcing(z)
     k = 0
     while True:
-        nxt = z & game.cpre(z)
+        nxt = z & game.ctx.exist(keep, game.input_vars)
         k += 1
         if progress:
             progress("safety", k, nxt)
         if nxt == z:
             return z
+        keep &= ~game.pre_exists(z & ~nxt)
         z = nxt
 
 

@@ -82,12 +82,13 @@ class ProductAgent:
     def player(self) -> Player:
         """The product as a player.  When its relation is large and much larger than its
         parts, predecessors quantify ``q'`` along the automaton's edge relation first,
-        then ``x'`` along the model's; otherwise one pass along the product relation is
-        cheaper (a joint set is traversed once per pass)."""
+        then ``x'`` along the model's parts (``SymbolicModel.schedule``); otherwise one
+        pass along the product relation is cheaper (a joint set is traversed once per
+        pass)."""
         big, parts = len(self.transitions), len(self.model.transitions) + len(self.delta)
         stages = None
         if big > STAGE_NODES and big > 2 * parts:
-            stages = ((self.delta, (self.q,)), (self.model.transitions, self.model.x))
+            stages = ((self.delta, (self.q,)), *self.model.schedule())
         return Player(self.state, (self.model.u,), self.transitions, stages=stages)
 
     def letter(self, cell: Mapping[IntVar, int], point: Mapping[str, bool]) -> dict[str, bool]:
@@ -100,6 +101,13 @@ class ProductAgent:
             sure = ctx.restrict(must, cell) == ctx.true
             out[a] = sure or (point[a] and ctx.restrict(may, cell) == ctx.true)
         return out
+
+    def initial_states(self) -> BDDNode:
+        """``(x̂, q)`` with ``q`` an automaton state the run can start in at cell ``x̂``
+        (after reading the cell's possible letters from the initial state), over x, q."""
+        ctx = self.ctx
+        first = ctx.restrict(self.delta, {self.q: self.automaton.initial})
+        return ctx.unprime(first, self.state)
 
     def initial_q(self, cell: Mapping[IntVar, int], point: Mapping[str, bool]) -> int:
         return self.automaton.step(self.automaton.initial, self.letter(cell, point))
