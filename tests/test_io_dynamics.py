@@ -151,3 +151,24 @@ def test_bad_periodic_fields(tmp_path, value, field, words):
     with pytest.raises(SpecError) as info:
         load_spec(path)
     assert info.value.field == field and words in info.value.message, str(info.value)
+
+
+def test_declared_invariance_is_used_when_it_holds_and_refused_when_refuted(tmp_path):
+    table = ('{{ type = "python", f = "user_models:pendulum_like", tau = 0.5, '
+             'growth = "user_models:pendulum_like_bound", invariant = [{}] }}')
+    model = load_spec(user_spec(tmp_path, table.format(1))).agents[0].dynamics
+    assert model.invariant == (1,)
+    with pytest.raises(SpecError, match=r"dynamics.invariant': f depends on dimension 0, "
+                                        r"declared invariant: shifting x = .* by "):
+        load_spec(user_spec(tmp_path, table.format(0)))
+    assert main(["run", str(user_spec(tmp_path, table.format(0))), "--quiet",
+                 "--out", str(tmp_path / "out")]) == 2
+
+
+@pytest.mark.parametrize("edit, message", [
+    ((DYN, f"{DYN}\nbetween_samples = 1"), "arena.between_samples': expected true or false"),
+    ((DYN, f"{DYN}\nbetween_samples = true"), "needs continuous-time dynamics"),
+])
+def test_between_samples_is_a_flag_for_continuous_models(tmp_path, edit, message):
+    with pytest.raises(SpecError, match=message):
+        load_spec(altered(tmp_path, edit))

@@ -11,7 +11,13 @@ from mas_bdd.abstraction.labelling import (
     atom_labels,
     cell_mask,
 )
-from mas_bdd.abstraction.model import SuccessorTable, SymbolicModel, declare_agent, successor_table
+from mas_bdd.abstraction.model import (
+    SuccessorTable,
+    SymbolicModel,
+    declare_agent,
+    successor_table,
+    tube_blocked,
+)
 from mas_bdd.abstraction.models import dcdc, integrator, omnidirectional, unicycle, vehicle
 
 __all__ = [
@@ -34,6 +40,7 @@ __all__ = [
     "omnidirectional",
     "single_integrator",
     "successor_table",
+    "tube_blocked",
     "unicycle",
     "vehicle",
 ]

@@ -25,6 +25,7 @@ and a heading that only turns does not spill into the next cell when it lands on
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -184,6 +185,42 @@ class Continuous:
         coupled |= np.asarray(self.disturbance) > 0
         return ReachBoxes(lo=lo, hi=hi, lo_closed=np.ones(n, dtype=bool),
                           hi_closed=coupled[:, None, :])
+
+    def tube(self, centres: np.ndarray, eta: np.ndarray,
+             inputs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Boxes ``lo .. hi`` (shape ``(substeps, inputs, cells, n)``) that together
+        contain every state the system passes through over ``[0, τ]`` from each cell
+        under each input, one box per RK4 substep ``[t_j, t_{j+1}]``.
+
+        Each is the join of the reach boxes ``φ(t, c, u) ± r(t)`` at both ends (the cell
+        itself at ``t = 0``), widened by ``h² / 8 · |L| M`` with ``M`` twice the largest
+        ``|f|`` met at the substeps: how far a curve whose second derivative is at most
+        ``|L| M`` strays from its chord over a substep ``h``.  Sound where ``|L(u)|``
+        bounds ``|∂f/∂x|`` entrywise, as for every built-in model.
+        """
+        n = self.state_dim
+        centres = self._vectors(centres, n, "cell centre")[None]
+        inputs = self._vectors(inputs, self.input_dim, "input")[:, None, :]
+        eta = np.asarray(eta, dtype=float)
+        h = self.tau / self.substeps
+        bound = self._bound(inputs[:, 0])
+        w = np.asarray(self.disturbance)
+        shape = (inputs.shape[0], centres.shape[1], n)
+        x, r = np.broadcast_to(centres, shape), np.broadcast_to(eta / 2, (len(inputs), n))
+        lo, hi = [x - r[:, None]], [x + r[:, None]]
+        speed = np.zeros((len(inputs), n))
+        step = dataclasses.replace(self, tau=h, substeps=1)
+        for _ in range(self.substeps):
+            speed = np.maximum(speed, np.abs(np.broadcast_to(self.f(x, inputs), shape))
+                               .max(axis=1))
+            x = step._flow(x, inputs)
+            r = _rk4(lambda v: np.einsum("...ij,...j->...i", bound, v) + w, r, h, 1)
+            lo.append(x - r[:, None])
+            hi.append(x + r[:, None])
+        margin = (h * h / 8 * np.einsum("kij,kj->ki", np.abs(bound), 2 * speed))[:, None]
+        low, high = np.stack(lo), np.stack(hi)
+        return (np.minimum(low[:-1], low[1:]) - margin,
+                np.maximum(high[:-1], high[1:]) + margin)
 
     def radius(self, eta: np.ndarray, inputs: np.ndarray) -> np.ndarray:
         """Growth-bound radius ``r(τ)`` of a cell of widths ``eta``, one per input

@@ -16,13 +16,15 @@ the grid (by one input on one row of cells, where a row alone is larger).
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from mas_bdd.abstraction.dynamics import Dynamics
 from mas_bdd.abstraction.grid import SNAP, Grid, quantise
+from mas_bdd.abstraction.labelling import Region
 from mas_bdd.symbolic import BDDNode, Context, IntVar
 from mas_bdd.symbolic.context import Tabulator
 
@@ -122,6 +124,17 @@ class SymbolicModel:
     def num_transitions(self) -> int:
         """Number of (x̂, û, x̂') triples of F̂."""
         return self.ctx.count(self.transitions, [*self.x, self.u, *self.x_post])
+
+    def keeping_clear(self, regions: Sequence[Region]) -> SymbolicModel:
+        """This model without the inputs whose flow tube over ``[0, τ]`` meets one of
+        ``regions``: safety between sampling instants, not only at them."""
+        if not regions:
+            return self
+        blocked = tube_blocked(self.grid, self.inputs, self.dynamics, regions)
+        clear = self.ctx.tabulator([self.u, *self.x]).table(~blocked)
+        return replace(self, transitions=self.transitions & clear,
+                       admissible=self.admissible & clear,
+                       parts=(*self.schedule(), (clear, ())))
 
     def cell_predicate(self, mask: np.ndarray) -> BDDNode:
         """The set of cells where a boolean array of shape ``grid.shape`` is true."""
@@ -237,11 +250,7 @@ def _shift_invariant_relation(
     quantification schedule: the other dimensions first (their parts are the smallest),
     then the invariant ones from the last, and the admissible set.
     """
-    rest = [d for d in range(grid.dim) if d not in invariant]
-    rest_shape = tuple(grid.shape[d] for d in rest)
-    index = np.zeros((int(np.prod(rest_shape)), grid.dim), dtype=np.int64)
-    if rest:
-        index[:, rest] = np.stack(np.unravel_index(np.arange(len(index)), rest_shape), axis=-1)
+    rest, rest_shape, index = _representatives(grid, invariant)
     lo, hi = _reach_ranges(grid, inputs, dynamics, grid.centre(index))
     parts: dict[int, BDDNode] = {}
     admissible = []
@@ -261,6 +270,60 @@ def _shift_invariant_relation(
     order = [*rest, *reversed(invariant)]
     schedule = (*((parts[d], (x[d],)) for d in order), (adm, ()))
     return _conjoin([adm, *parts.values()]), adm, schedule
+
+
+def _representatives(
+    grid: Grid, invariant: Sequence[int]
+) -> tuple[list[int], tuple[int, ...], np.ndarray]:
+    """The dimensions not in ``invariant``, their cell counts, and the indices of the
+    cells with index 0 on every invariant dimension (C order over the others)."""
+    rest = [d for d in range(grid.dim) if d not in invariant]
+    rest_shape = tuple(grid.shape[d] for d in rest)
+    index = np.zeros((int(np.prod(rest_shape)), grid.dim), dtype=np.int64)
+    if rest:
+        index[:, rest] = np.stack(np.unravel_index(np.arange(len(index)), rest_shape), axis=-1)
+    return rest, rest_shape, index
+
+
+def tube_blocked(
+    grid: Grid, inputs: np.ndarray, dynamics: Dynamics, regions: Sequence[Region]
+) -> np.ndarray:
+    """Whether the flow tube over ``[0, τ]`` of each (input, cell) meets one of
+    ``regions`` (boolean, shape ``(inputs, *grid.shape)``); tubes are computed once per
+    representative cell when the dynamics ignore some dimensions."""
+    tube = getattr(dynamics, "tube", None)
+    if tube is None:
+        raise ValueError("safety between sampling instants needs continuous-time dynamics "
+                         "(a flow over [0, tau]); this model is a discrete-time map")
+    invariant = list(getattr(dynamics, "invariant", ()))
+    rest, rest_shape, index = _representatives(grid, invariant)
+    segments = zip(*tube(grid.centre(index), np.asarray(grid.eta), inputs), strict=True)
+    k = len(inputs)
+    axes = (k, *rest_shape, *(1,) * len(invariant))
+
+    def along(a: np.ndarray, d: int) -> np.ndarray:
+        """Bound on dimension ``d`` of every cell's tube (moved along ``d`` if invariant)."""
+        v = a[..., d].reshape(axes)
+        if d not in invariant:
+            return v
+        shift = [1] * v.ndim
+        shift[1 + len(rest) + invariant.index(d)] = grid.shape[d]
+        return v + (np.arange(grid.shape[d]) * grid.eta[d]).reshape(shift)
+
+    blocked = np.zeros((k, *rest_shape, *(grid.shape[d] for d in invariant)), dtype=bool)
+    for (lo, hi), region in itertools.product(segments, regions):
+        meets = np.ones((1,) * blocked.ndim, dtype=bool)
+        for a, b, d in zip(region.lo, region.hi, region.dims, strict=True):
+            low, high = along(lo, d), along(hi, d)
+            period = grid.periodic[d]
+            if period is not None:  # the copy of [a, b] at or after low, the first that can meet
+                shift = np.ceil((low - b) / period) * period
+                a, b = a + shift, b + shift
+            meets = meets & (low <= b) & (high >= a)
+        blocked |= meets
+    order = [0, *(1 + (rest.index(d) if d in rest else len(rest) + invariant.index(d))
+                  for d in range(grid.dim))]
+    return np.transpose(blocked, order)
 
 
 def _conjoin(fs: list[BDDNode]) -> BDDNode:

@@ -60,7 +60,8 @@ class SpecError(ValueError):
 
 
 TOP = {"name", "description", "arena", "regions", "agents", "barrier"}
-ARENA = {"lower", "upper", "eta", "inputs", "dynamics", "position_dims", "periodic"}
+ARENA = {"lower", "upper", "eta", "inputs", "dynamics", "position_dims", "periodic",
+         "between_samples"}
 AGENT = ARENA | {"name", "initial", "task", "automaton"}
 BARRIER = {"distance", "lipschitz", "gamma", "pairs"}
 DYNAMICS = {"type", "A", "B", "c"}
@@ -127,13 +128,15 @@ CONTINUOUS = {  # type name -> model function, and whether it takes the state di
 }
 
 
-def _dynamics(r: _Reader, value: Any, field: str, dim: int, inputs: np.ndarray,
+def _dynamics(r: _Reader, value: Any, field: str, grid: Grid, inputs: np.ndarray,
               base: Path) -> Dynamics:
     """``"single_integrator"``, or a table: ``type = "affine"`` with A, B (and c); a
     built-in continuous model (CONTINUOUS) with ``tau`` and optionally ``disturbance``
     and ``substeps``; or ``type = "python"`` with ``f`` and ``growth`` named
     ``module:function`` (imported, never evaluated; modules next to the spec file are
-    found too)."""
+    found too) and optionally ``invariant``, the dimensions ``f`` ignores, which is
+    refused when random shifts refute it."""
+    dim = grid.dim
     if value == "single_integrator":
         return single_integrator(dim)
     if not isinstance(value, dict):
@@ -156,7 +159,7 @@ def _dynamics(r: _Reader, value: Any, field: str, dim: int, inputs: np.ndarray,
         raise r.fail(f"{field}.type", f"expected one of "
                      f"{', '.join(repr(k) for k in ('affine', *CONTINUOUS, 'python'))}, "
                      f"got {_show(kind)}")
-    extra = {"f", "growth"} if kind == "python" else set()
+    extra = {"f", "growth", "invariant"} if kind == "python" else set()
     t = r.table(value, field, {"type", "tau", "disturbance", "substeps"} | extra)
     if "tau" not in t and (kind == "python" or _needs_tau(CONTINUOUS[kind][0])):
         raise r.fail(f"{field}.tau", "missing (the sampling time)")
@@ -172,7 +175,15 @@ def _dynamics(r: _Reader, value: Any, field: str, dim: int, inputs: np.ndarray,
         if kind == "python":
             f = _import(r, t.get("f"), f"{field}.f", base)
             growth = _import(r, t.get("growth"), f"{field}.growth", base)
-            model = Continuous(f, growth, options.pop("tau"), dim, inputs.shape[1], **options)
+            invariant = t.get("invariant", [])
+            if (not isinstance(invariant, list) or len(set(map(repr, invariant))) != len(invariant)
+                    or not all(isinstance(d, int) and not isinstance(d, bool) and 0 <= d < dim
+                               for d in invariant)):
+                raise r.fail(f"{field}.invariant", f"expected a list of distinct dimensions in "
+                             f"0..{dim - 1}, got {_show(invariant)}")
+            model = Continuous(f, growth, options.pop("tau"), dim, inputs.shape[1], **options,
+                               invariant=tuple(invariant))
+            _check_invariance(r, f"{field}.invariant", model, grid, inputs)
         else:
             make, takes_dim = CONTINUOUS[kind]
             model = make(**options, **({"dim": dim} if takes_dim else {}))
@@ -188,6 +199,18 @@ def _dynamics(r: _Reader, value: Any, field: str, dim: int, inputs: np.ndarray,
     except ValueError as e:
         raise r.fail(field, str(e)) from None
     return model
+
+
+def _check_invariance(r: _Reader, field: str, model: Continuous, grid: Grid,
+                      inputs: np.ndarray) -> None:
+    """Refuse a declared invariance that random shifts over the grid's box refute."""
+    found = model.refute_invariance(grid.edge, grid.edge + np.asarray(grid.eta) * grid.shape,
+                                    inputs)
+    if found is not None:
+        d, x, u, shift = found
+        raise r.fail(field, f"f depends on dimension {d}, declared invariant: shifting "
+                     f"x = {np.round(x, 6).tolist()} by {shift:.6g} along it changes f under "
+                     f"u = {np.round(u, 6).tolist()}")
 
 
 def _needs_tau(make: Callable[..., Any]) -> bool:
@@ -274,7 +297,7 @@ def _agent(r: _Reader, raw: Any, k: int, arena: Mapping[str, Any],
         raise r.fail(where("position_dims"), f"expected a list of distinct dimensions in "
                      f"0..{dim - 1}, got {_show(pos)}")
     inputs = _inputs(r, merged["inputs"], where("inputs"))
-    dynamics = _dynamics(r, merged.get("dynamics", "single_integrator"), where("dynamics"), dim,
+    dynamics = _dynamics(r, merged.get("dynamics", "single_integrator"), where("dynamics"), grid,
                          inputs, Path(r.path).parent)
     if dynamics.input_dim != inputs.shape[1] or dynamics.state_dim != dim:
         raise r.fail(where("dynamics"), f"dynamics with {dynamics.state_dim} states and "
@@ -306,8 +329,14 @@ def _agent(r: _Reader, raw: Any, k: int, arena: Mapping[str, Any],
                          f"{len(pos)} position dimensions")
         boxes.append(Region(rname, tuple(b[0] for b in box), tuple(b[1] for b in box),
                             tuple(pos)))
+    between = merged.get("between_samples", False)
+    if not isinstance(between, bool):
+        raise r.fail(where("between_samples"), f"expected true or false, got {_show(between)}")
+    if between and not isinstance(dynamics, Continuous):
+        raise r.fail(where("between_samples"), "needs continuous-time dynamics (a flow over "
+                     "[0, tau]); this agent's dynamics are a discrete-time map")
     return Agent(name, grid, inputs, dynamics, task, tuple(boxes), initial, tuple(pos),
-                 automaton)
+                 automaton, between)
 
 
 def _automaton(r: _Reader, value: Any, field: str) -> Automaton:

@@ -28,6 +28,7 @@ class Agent:
     initial: tuple[float, ...]
     position_dims: tuple[int, ...] = (0, 1)
     automaton: Automaton | None = None
+    between_samples: bool = False  # keep out of avoided regions over [0, τ], not only at τ
 
     def regions_at(self, point: np.ndarray) -> dict[str, bool]:
         """Which of the agent's regions contain a concrete state."""

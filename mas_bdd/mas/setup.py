@@ -215,6 +215,12 @@ def build_agents(problem: Problem, tasks: list[tuple[Formula | None, Automaton]]
             atoms, avoided = clock.run("abstraction", _atoms, a, model, f, aut)
         except LabellingError as e:
             raise _task_error(a, e) from e
+        if a.between_samples:
+            try:
+                model = clock.run("abstraction", model.keeping_clear,
+                                  [r for r in a.regions if r.name in avoided])
+            except ValueError as e:
+                raise ProblemError(f"agent {a.name!r}: {e}", a.name, "between_samples") from e
         prod = clock.run("translation", ProductAgent.build, model, aut, q, atoms)
         cell = _initial_cell(a, model, avoided)
         avoided_by[a.name] = avoided

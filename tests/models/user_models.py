@@ -27,3 +27,15 @@ def nan_field(x, u):
 
 
 raise_on_import = None
+
+
+def pendulum_like(x, u):
+    """ẋ0 = u0, ẋ1 = sin(x0) + u1: reads x0, ignores x1."""
+    return np.stack(np.broadcast_arrays(u[..., 0] + 0 * x[..., 0], np.sin(x[..., 0]) + u[..., 1]),
+                    axis=-1)
+
+
+def pendulum_like_bound(u):
+    out = np.zeros((*u.shape[:-1], 2, 2))
+    out[..., 1, 0] = 1.0
+    return out
