@@ -9,6 +9,7 @@ construction it replaced (:func:`dense_transitions`, kept here as the oracle).
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 
 import numpy as np
@@ -24,8 +25,10 @@ from mas_bdd.abstraction import (
     atom_labels,
     cell_mask,
     declare_agent,
+    integrator,
     single_integrator,
     successor_table,
+    vehicle,
 )
 from mas_bdd.symbolic import Context
 
@@ -596,3 +599,22 @@ def test_periodic_soundness(batch):
                     checked += 1
                     assert tuple(int(i) for i in img) in succ, (cell, k, img, succ)
     assert checked > 1000
+
+
+@pytest.mark.parametrize("make", [lambda: vehicle(), lambda: integrator(0.4, dim=3)])
+def test_shift_invariant_relation_equals_the_one_of_every_cell(make):
+    """Tabulating the invariant dimensions from shifted representatives gives the
+    relation (and its transition count) of integrating every cell."""
+    model = make()
+    grid = Grid((0.0, 0.0, -1.6), (3.0, 3.0, 1.6), (0.2, 0.2, 0.4))
+    inputs = np.array([(a, b) for a in (-0.9, 0.0, 0.6) for b in (-0.6, 0.3)])
+    if model.input_dim == 3:
+        inputs = np.array([(a, b, a * b) for a, b in inputs])
+    ctx = Context()
+    x, u = declare_agent(ctx, "a", grid, len(inputs))
+    fast = SymbolicModel.build(ctx, grid, inputs, model, x, u)
+    slow = SymbolicModel.build(ctx, grid, inputs, dataclasses.replace(model, invariant=()),
+                               x, u)
+    assert fast.parts and not slow.parts
+    assert fast.num_transitions() == slow.num_transitions() > 0
+    assert fast.transitions == slow.transitions and fast.admissible == slow.admissible
