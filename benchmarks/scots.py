@@ -12,7 +12,7 @@ abstraction and synthesis times, transitions, domain and peak RSS are recorded t
 Writes ``benchmarks/results/scots.json`` and ``scots.md`` with medians next to
 published figures of SCOTS and Dionysos.jl.
 
-    python benchmarks/scots.py --runs 3 --scots /work/ref/scots/bin
+    python benchmarks/scots.py --runs 3 --timeout 1500 --scots /work/ref/scots/bin
     python benchmarks/scots.py --cases vehicle-maze --runs 1
 """
 
@@ -40,7 +40,9 @@ CASES: dict[str, dict[str, Any]] = {  # name -> spec and overrides
     "vehicle-maze-eta0.1": {"spec": "vehicle-maze", "eta": 0.1},
     "vehicle-maze-eta0.05": {"spec": "vehicle-maze", "eta": 0.05},
 }
-DEFAULT = ("vehicle-maze", "dcdc", "vehicle-maze-between", "vehicle-maze-eta0.1")
+DEFAULT = ("vehicle-maze", "dcdc", "vehicle-maze-between", "vehicle-maze-eta0.1",
+           "vehicle-maze-eta0.05")
+ONCE = ("vehicle-maze-between", "vehicle-maze-eta0.1", "vehicle-maze-eta0.05")  # slow: one run
 SCOTS_BINARIES = {  # case -> SCOTS v0.2 example (built with -O3; eta edited for the others)
     "vehicle-maze": "vehicle", "dcdc": "dcdc",
     "vehicle-maze-eta0.1": "vehicle-eta0.1", "vehicle-maze-eta0.05": "vehicle-eta0.05",
@@ -163,8 +165,9 @@ def markdown(data: dict[str, Any]) -> str:
     lines = [
         "# SCOTS benchmarks",
         "",
-        f"Medians over {cfg['runs']} run(s), each in a fresh process, ours and SCOTS v0.2's "
-        f"interleaved (timeout {cfg['timeout']:g} s); seconds of abstraction and synthesis "
+        f"Medians over {cfg['runs']} run(s) ({', '.join(ONCE)}: one), each in a fresh "
+        "process, ours and SCOTS v0.2's interleaved"
+        f" (timeout {cfg['timeout']:g} s); seconds of abstraction and synthesis "
         "as each tool times them (ours: `mas-bdd run`'s times, one agent; SCOTS: its two "
         "`tic`/`toc`s), wall: the whole process from the parent.  Domain: cells won at the "
         "initial automaton state (outside the target in brackets, as SCOTS counts).",
@@ -217,6 +220,8 @@ def main(argv: list[str] | None = None) -> int:
     runs = []
     for k in range(args.runs):
         for name in args.cases:
+            if k > 0 and name in ONCE:
+                continue
             jobs = [("mas-bdd", lambda n=name: run_fresh(Path(__file__), ["--worker", n],
                                                          args.timeout))]
             binary = args.scots / SCOTS_BINARIES[name] if args.scots and name in \
