@@ -64,7 +64,7 @@ CASES = {
 def flow(model: Continuous, x: np.ndarray, u: np.ndarray, d: np.ndarray | None = None):
     """The accurate successor of ``ẋ = f(x, u) + d`` after τ."""
     f = model.f if d is None else (lambda y, v: model.f(y, v) + d)
-    return dataclasses.replace(model, f=f, substeps=FINE).step(x, u)
+    return dataclasses.replace(model, f=f, substeps=FINE, affine=None).step(x, u)
 
 
 def draw(rng: np.random.Generator, grid: Grid, inputs: np.ndarray, w: np.ndarray, size: int):
@@ -347,3 +347,23 @@ def test_a_dimension_on_its_own_does_not_spill_into_the_next_cell():
     inside = table.admissible[1]
     assert np.array_equal(table.lo[1][inside][:, 2], table.hi[1][inside][:, 2])
     assert (table.hi[1][inside][:, 0] > table.lo[1][inside][:, 0]).any()
+
+
+@pytest.mark.parametrize("name", ["vehicle", "unicycle", "omnidirectional", "integrator"])
+def test_declared_invariance_holds_and_a_false_one_is_refuted(name):
+    model, grid, inputs = CASES[name]
+    box = (grid.edge, grid.edge + np.asarray(grid.eta) * grid.shape)
+    assert model.invariant and model.refute_invariance(*box, inputs) is None
+    if name != "integrator":  # the heading is read by every robot
+        d, x, u, shift = dataclasses.replace(model, invariant=(2,)).refute_invariance(*box, inputs)
+        moved = x.copy()
+        moved[2] += shift
+        assert d == 2 and not np.allclose(model.f(moved, u), model.f(x, u))
+
+
+def test_exact_affine_flow_agrees_with_fine_rk4():
+    model, grid, inputs = CASES["dcdc"]
+    x = grid.centre(np.array([[0, 0], [400, 400], [800, 17]]))
+    for u in inputs:
+        rk4 = dataclasses.replace(model, affine=None, substeps=FINE).step(x, u)
+        assert np.allclose(model.step(x, u), rk4, rtol=0, atol=1e-12)

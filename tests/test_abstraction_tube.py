@@ -23,7 +23,7 @@ WALLS = (Region("w1", (1.0, 0.0), (1.2, 2.5)), Region("w2", (2.2, 1.5), (3.0, 1.
 
 def dense(model, x, u):
     """States at the FINE steps over τ, shape (FINE + 1, points, n)."""
-    step = dataclasses.replace(model, tau=model.tau / FINE, substeps=1)
+    step = dataclasses.replace(model, tau=model.tau / FINE, substeps=1, affine=None)
     out = [x]
     for _ in range(FINE):
         out.append(step.step(out[-1], u))
