@@ -132,6 +132,8 @@ class Continuous:
         """A counterexample ``(d, x, u, s)`` to the declared invariance, with
         ``f(x + s e_d, u) ≠ f(x, u)``, among random states of the box ``lower .. upper``,
         inputs and shifts up to the box's width; None when every sample agrees."""
+        if not self.invariant:
+            return None
         rng = np.random.default_rng(seed)
         lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
         inputs = self._vectors(inputs, self.input_dim, "input").reshape(-1, self.input_dim)

@@ -204,8 +204,12 @@ def _dynamics(r: _Reader, value: Any, field: str, grid: Grid, inputs: np.ndarray
 def _check_invariance(r: _Reader, field: str, model: Continuous, grid: Grid,
                       inputs: np.ndarray) -> None:
     """Refuse a declared invariance that random shifts over the grid's box refute."""
-    found = model.refute_invariance(grid.edge, grid.edge + np.asarray(grid.eta) * grid.shape,
-                                    inputs)
+    try:
+        found = model.refute_invariance(grid.edge, grid.edge + np.asarray(grid.eta) * grid.shape,
+                                        inputs)
+    except (ValueError, TypeError, ArithmeticError, LookupError, AttributeError) as e:
+        raise r.fail(field, f"f failed on the states drawn to check the invariance: "
+                     f"{type(e).__name__}: {e}") from None
     if found is not None:
         d, x, u, shift = found
         raise r.fail(field, f"f depends on dimension {d}, declared invariant: shifting "
