@@ -81,11 +81,12 @@ class ProductAgent:
 
     def player(self) -> Player:
         """The product as a player.  When its relation is large and much larger than its
-        parts, predecessors quantify ``q'`` along the automaton's edge relation first,
-        then ``x'`` along the model's parts (``SymbolicModel.schedule``); otherwise one
-        pass along the product relation is cheaper (a joint set is traversed once per
-        pass)."""
-        big, parts = len(self.transitions), len(self.model.transitions) + len(self.delta)
+        parts (the automaton's edges and the model's conjuncts), predecessors quantify
+        ``q'`` along the automaton's edge relation first, then ``x'`` along the model's
+        parts (``SymbolicModel.schedule``); otherwise one pass along the product relation
+        is cheaper (a joint set is traversed once per pass)."""
+        big = len(self.transitions)
+        parts = sum(len(rel) for rel, _ in self.model.schedule()) + len(self.delta)
         stages = None
         if big > STAGE_NODES and big > 2 * parts:
             stages = ((self.delta, (self.q,)), *self.model.schedule())
