@@ -211,4 +211,5 @@ def test_summary_records_the_orders(paper3):
     s = summary(paper3, None, "paper-3-agents.toml")
     assert s["sequential"]["order"] == ["a1", "a2", "a3"]
     assert [p["agent"] for p in s["sequential"]["plans"]] == ["a1", "a2", "a3"]
-    assert s["controller"]["domain"] == paper3.memory.var.card  # one joint state a step
+    # one joint state a step of the clock: the controller is defined on its closed loop only
+    assert s["controller"]["product_states"] == paper3.memory.var.card

@@ -16,13 +16,15 @@ the grid (by one input on one row of cells, where a row alone is larger).
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from mas_bdd.abstraction.dynamics import Dynamics
 from mas_bdd.abstraction.grid import SNAP, Grid, quantise
+from mas_bdd.abstraction.labelling import Region
 from mas_bdd.symbolic import BDDNode, Context, IntVar
 from mas_bdd.symbolic.context import Tabulator
 
@@ -51,9 +53,21 @@ def successor_table(
 ) -> SuccessorTable:
     """Successor cell ranges of every pair of an input and a cell of ``cells`` (a range of
     flat cell indices, all by default), computed at once with numpy."""
+    lo, hi = _reach_ranges(grid, inputs, dynamics, grid.centres_of(cells))
+    ranges = [_on_grid(grid, d, lo[..., d], hi[..., d]) for d in range(grid.dim)]
+    lo, hi, ok = (np.stack(parts, axis=-1) for parts in zip(*ranges, strict=True))
+    return SuccessorTable(lo=lo, hi=hi, admissible=ok.all(axis=-1))
+
+
+def _reach_ranges(
+    grid: Grid, inputs: np.ndarray, dynamics: Dynamics, centres: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The cells each reach box meets, as whole-number positions ``lo .. hi`` in cells
+    from the grid's first edge (neither wrapped nor clipped), shape ``(inputs, cells,
+    dim)``."""
     # the reach set of the quantiser's cell [k − SNAP, k + 1 − SNAP): shift the centres
     eta = np.asarray(grid.eta)
-    boxes = dynamics.reach_boxes(grid.centres_of(cells) - SNAP * eta, eta, inputs)
+    boxes = dynamics.reach_boxes(centres - SNAP * eta, eta, inputs)
     if not (np.isfinite(boxes.lo).all() and np.isfinite(boxes.hi).all()):
         raise ValueError("the dynamics produced a non-finite reach set (NaN or infinity)")
     s_lo = quantise(grid.to_cells(boxes.lo))
@@ -61,14 +75,21 @@ def successor_table(
     lo = np.floor(s_lo)
     hi_closed = np.broadcast_to(boxes.hi_closed, s_hi.shape)
     hi = np.where(hi_closed, np.floor(s_hi), np.ceil(s_hi) - 1)
-    hi = np.maximum(hi, lo)  # a degenerate open interval still contains its cell
-    shape = np.asarray(grid.shape)
-    if grid.wraps.any():
-        whole = grid.wraps & (hi - lo + 1 >= shape)  # covers the period: every cell
-        lo, hi = np.where(whole, 0, lo), np.where(whole, shape - 1, hi)
-    lo, hi = grid.index(lo), grid.index(hi)
-    admissible = np.all(grid.wraps | ((lo >= 0) & (hi < shape)), axis=-1)
-    return SuccessorTable(lo=lo, hi=hi, admissible=admissible)
+    return lo, np.maximum(hi, lo)  # a degenerate open interval still contains its cell
+
+
+def _on_grid(
+    grid: Grid, d: int, lo: np.ndarray, hi: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cell indices ``lo .. hi`` on dimension ``d`` (see :class:`SuccessorTable`) from
+    whole-number positions, and where the range stays on the grid there."""
+    n = grid.shape[d]
+    if grid.periodic[d] is None:
+        lo, hi = grid.index_on(d, lo), grid.index_on(d, hi)
+        return lo, hi, (lo >= 0) & (hi < n)
+    whole = hi - lo + 1 >= n  # covers the period: every cell
+    lo, hi = grid.index_on(d, np.where(whole, 0, lo)), grid.index_on(d, np.where(whole, n - 1, hi))
+    return lo, hi, np.ones(lo.shape, dtype=bool)
 
 
 @dataclass
@@ -83,6 +104,14 @@ class SymbolicModel:
     u: IntVar
     transitions: BDDNode  # over x, u, x'
     admissible: BDDNode  # over x, u: inputs with a successor inside the grid
+    parts: tuple[tuple[BDDNode, tuple[IntVar, ...]], ...] = ()
+    """Conjuncts of ``transitions``, each with the pre-state variables whose post-state
+    copies no later conjunct mentions (an early-quantification schedule for
+    predecessors); empty: ``transitions`` alone, with every ``x``."""
+
+    def schedule(self) -> tuple[tuple[BDDNode, tuple[IntVar, ...]], ...]:
+        """:attr:`parts`, or ``transitions`` with all of ``x`` when there are none."""
+        return self.parts or ((self.transitions, self.x),)
 
     @property
     def x_post(self) -> tuple[IntVar, ...]:
@@ -95,6 +124,17 @@ class SymbolicModel:
     def num_transitions(self) -> int:
         """Number of (x̂, û, x̂') triples of F̂."""
         return self.ctx.count(self.transitions, [*self.x, self.u, *self.x_post])
+
+    def keeping_clear(self, regions: Sequence[Region]) -> SymbolicModel:
+        """This model without the inputs whose flow tube over ``[0, τ]`` meets one of
+        ``regions``: safety between sampling instants, not only at them."""
+        if not regions:
+            return self
+        blocked = tube_blocked(self.grid, self.inputs, self.dynamics, regions)
+        clear = self.ctx.tabulator([self.u, *self.x]).table(~blocked)
+        return replace(self, transitions=self.transitions & clear,
+                       admissible=self.admissible & clear,
+                       parts=(*self.schedule(), (clear, ())))
 
     def cell_predicate(self, mask: np.ndarray) -> BDDNode:
         """The set of cells where a boolean array of shape ``grid.shape`` is true."""
@@ -130,6 +170,11 @@ class SymbolicModel:
             )
         if [v.card for v in x] != list(grid.shape) or u.card != len(inputs):
             raise ValueError("declared variables do not match the grid and input set")
+        invariant = tuple(getattr(dynamics, "invariant", ()))
+        if invariant:
+            transitions, admissible, parts = _shift_invariant_relation(
+                ctx, grid, inputs, dynamics, x, u, invariant)
+            return cls(ctx, grid, inputs, dynamics, tuple(x), u, transitions, admissible, parts)
         transitions = admissible = ctx.false
         for ks, rows in blocks(ctx, grid, x, u, chunk):
             part, adm = _block_relation(ctx, grid, inputs, dynamics, x, u, ks, rows)
@@ -184,6 +229,101 @@ def _block_relation(
         lo, hi = (np.clip(a[:, :, d], 0, var.card - 1).reshape(shape) for a in (table.lo, table.hi))
         parts.append(_successor_range(ctx, tab, ctx.post(var), lo, hi, bool(grid.wraps[d])))
     return _conjoin(parts), admissible
+
+
+def _shift_invariant_relation(
+    ctx: Context,
+    grid: Grid,
+    inputs: np.ndarray,
+    dynamics: Dynamics,
+    x: Sequence[IntVar],
+    u: IntVar,
+    invariant: Sequence[int],
+) -> tuple[BDDNode, BDDNode, tuple[tuple[BDDNode, tuple[IntVar, ...]], ...]]:
+    """F̂, its admissible set and its parts for dynamics that commute with shifts along the
+    ``invariant`` dimensions: the reach boxes of the cells with index 0 there, moved by
+    whole cells, are those of every cell.
+
+    Each dimension's successor range then depends on the input, the other dimensions
+    and (if invariant) its own cell only, so it is tabulated over those alone, and the
+    relation is the conjunction of these small parts.  They are also returned as a
+    quantification schedule: the other dimensions first (their parts are the smallest),
+    then the invariant ones from the last, and the admissible set.
+    """
+    rest, rest_shape, index = _representatives(grid, invariant)
+    lo, hi = _reach_ranges(grid, inputs, dynamics, grid.centre(index))
+    parts: dict[int, BDDNode] = {}
+    admissible = []
+    for d, var in enumerate(x):
+        low, high = (a[..., d].reshape(len(inputs), *rest_shape) for a in (lo, hi))
+        over = [u, *(x[r] for r in rest)]
+        if d in invariant:  # position k on d: the representative's range moved by k
+            k = np.arange(grid.shape[d]).reshape(1, -1, *(1,) * len(rest))
+            low, high = low[:, None] + k, high[:, None] + k
+            over.insert(1, var)
+        low, high, ok = _on_grid(grid, d, low, high)
+        tab = ctx.tabulator(over)
+        admissible.append(tab.table(ok))
+        low, high = (np.clip(a, 0, var.card - 1) for a in (low, high))
+        parts[d] = _successor_range(ctx, tab, ctx.post(var), low, high, bool(grid.wraps[d]))
+    adm = _conjoin(admissible)
+    order = [*rest, *reversed(invariant)]
+    schedule = (*((parts[d], (x[d],)) for d in order), (adm, ()))
+    return _conjoin([adm, *parts.values()]), adm, schedule
+
+
+def _representatives(
+    grid: Grid, invariant: Sequence[int]
+) -> tuple[list[int], tuple[int, ...], np.ndarray]:
+    """The dimensions not in ``invariant``, their cell counts, and the indices of the
+    cells with index 0 on every invariant dimension (C order over the others)."""
+    rest = [d for d in range(grid.dim) if d not in invariant]
+    rest_shape = tuple(grid.shape[d] for d in rest)
+    index = np.zeros((int(np.prod(rest_shape)), grid.dim), dtype=np.int64)
+    if rest:
+        index[:, rest] = np.stack(np.unravel_index(np.arange(len(index)), rest_shape), axis=-1)
+    return rest, rest_shape, index
+
+
+def tube_blocked(
+    grid: Grid, inputs: np.ndarray, dynamics: Dynamics, regions: Sequence[Region]
+) -> np.ndarray:
+    """Whether the flow tube over ``[0, τ]`` of each (input, cell) meets one of
+    ``regions`` (boolean, shape ``(inputs, *grid.shape)``); tubes are computed once per
+    representative cell when the dynamics ignore some dimensions."""
+    tube = getattr(dynamics, "tube", None)
+    if tube is None:
+        raise ValueError("safety between sampling instants needs continuous-time dynamics "
+                         "(a flow over [0, tau]); this model is a discrete-time map")
+    invariant = list(getattr(dynamics, "invariant", ()))
+    rest, rest_shape, index = _representatives(grid, invariant)
+    segments = zip(*tube(grid.centre(index), np.asarray(grid.eta), inputs), strict=True)
+    k = len(inputs)
+    axes = (k, *rest_shape, *(1,) * len(invariant))
+
+    def along(a: np.ndarray, d: int) -> np.ndarray:
+        """Bound on dimension ``d`` of every cell's tube (moved along ``d`` if invariant)."""
+        v = a[..., d].reshape(axes)
+        if d not in invariant:
+            return v
+        shift = [1] * v.ndim
+        shift[1 + len(rest) + invariant.index(d)] = grid.shape[d]
+        return v + (np.arange(grid.shape[d]) * grid.eta[d]).reshape(shift)
+
+    blocked = np.zeros((k, *rest_shape, *(grid.shape[d] for d in invariant)), dtype=bool)
+    for (lo, hi), region in itertools.product(segments, regions):
+        meets = np.ones((1,) * blocked.ndim, dtype=bool)
+        for a, b, d in zip(region.lo, region.hi, region.dims, strict=True):
+            low, high = along(lo, d), along(hi, d)
+            period = grid.periodic[d]
+            if period is not None:  # the copy of [a, b] at or after low, the first that can meet
+                shift = np.ceil((low - b) / period) * period
+                a, b = a + shift, b + shift
+            meets = meets & (low <= b) & (high >= a)
+        blocked |= meets
+    order = [0, *(1 + (rest.index(d) if d in rest else len(rest) + invariant.index(d))
+                  for d in range(grid.dim))]
+    return np.transpose(blocked, order)
 
 
 def _conjoin(fs: list[BDDNode]) -> BDDNode:
