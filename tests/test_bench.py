@@ -177,7 +177,7 @@ def test_layout_and_reordering_keep_the_controller(sequential, tmp_path):
 
 
 @pytest.mark.parametrize(("argv", "words"), [
-    (["--family", "nope", "--agents", "2"], "unknown family 'nope'; known families: ring-swap"),
+    (["--family", "nope", "--agents", "2"], "unknown family 'nope'; known families: random-swap"),
     (["--family", "ring-swap", "--agents", "1"], "at least 2 agents"),
     (["--family", "ring-swap", "--agents", "99"], "agents fit"),
     (["--family", "ring-swap"], "needs --agents"),
