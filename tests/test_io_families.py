@@ -11,6 +11,7 @@ import hashlib
 import math
 import tomllib
 from dataclasses import replace
+from pathlib import Path
 
 import networkx as nx
 import numpy as np
@@ -438,3 +439,40 @@ def test_gen_through_the_command_line(tmp_path, capsys):
     assert len(load_spec(out).agents) == 3
     assert main(["gen", "ring-swop", "--agents", "3"]) == 2
     assert "known families: random-swap, ring-swap" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------- through mas-bdd bench
+
+
+def test_bench_members_per_size_and_seed():
+    from mas_bdd.bench.grid import family_inputs
+
+    inputs = family_inputs("random-swap", [3, 2, 3], {"size": 12, "obstacles": 2}, [1, 0])
+    assert [(i.agents, i.name) for i in inputs] == [
+        (n, f"random-swap-{n}-agents-12x12-2-obstacles-seed-{s}") for n in (2, 3) for s in (0, 1)]
+    for i in inputs:
+        assert i.text == family_text("random-swap", i.agents, size=12, obstacles=2,
+                                     seed=int(i.name.rsplit("-", 1)[1]))
+    (ring,) = family_inputs("ring-swap", [2], {"size": 31})
+    assert ring.text == ring_swap(2, 31)
+
+
+def test_bench_runs_a_sized_seeded_member(tmp_path, capsys):
+    import json
+
+    from mas_bdd.cli import main
+
+    prefix = tmp_path / "b"
+    argv = ["bench", "--family", "random-swap", "--agents", "2", "--size", "12",
+            "--obstacles", "2", "--family-seeds", "1", "--methods", "monolithic", "--runs",
+            "1", "--no-simulate", "--executor", "sequential", "--quiet", "--out", str(prefix)]
+    assert main(argv) == 0
+    data = json.loads(prefix.with_suffix(".json").read_text())
+    (r,) = data["runs"]
+    assert (r["spec"], r["status"]) == ("random-swap-2-agents-12x12-2-obstacles-seed-1", "ok")
+    assert "--size 12 --obstacles 2 --family-seeds 1" in data["config"]["command"]
+    assert main(["bench", "--family", "ring-swap", "--agents", "2", "--obstacles", "2"]) == 2
+    assert "ring-swap takes no --obstacles" in capsys.readouterr().err
+    paper = Path(__file__).resolve().parents[1] / "specs" / "paper-2-agents.toml"
+    assert main(["bench", str(paper), "--size", "30"]) == 2
+    assert "--size needs --family" in capsys.readouterr().err

@@ -64,6 +64,12 @@ def add_bench_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
                    help=f"also a generated family ({', '.join(sorted(FAMILIES))}) ...")
     p.add_argument("--agents", type=_agents, nargs="+", default=None, metavar="N",
                    help="... for these numbers of agents")
+    p.add_argument("--size", type=_agents, default=None, metavar="S",
+                   help="... on an S × S arena (see `mas-bdd gen --help`)")
+    p.add_argument("--obstacles", type=_agents, default=None, metavar="K",
+                   help="... with K obstacles (random-swap)")
+    p.add_argument("--family-seeds", type=_agents, nargs="+", default=None, metavar="R",
+                   help="... one member per seed R (random-swap)")
     p.add_argument("--methods", nargs="+", choices=METHODS, default=list(METHODS),
                    help="methods (default: both)")
     p.add_argument("--gammas", type=_gamma, nargs="+", default=None, metavar="G",
@@ -113,9 +119,13 @@ def _inputs(args: argparse.Namespace) -> list[Input]:
         raise BenchError("--agents needs --family")
     if args.family is not None and args.agents is None:
         raise BenchError(f"--family {args.family} needs --agents N [N ...]")
+    options = {o: getattr(args, o) for o in ("size", "obstacles")
+               if getattr(args, o) is not None}
+    if args.family is None and (options or args.family_seeds):
+        raise BenchError(f"--{next(iter(options), 'family-seeds')} needs --family")
     inputs = [spec_input(s) for s in args.specs]
     if args.family is not None:
-        inputs += family_inputs(args.family, args.agents)
+        inputs += family_inputs(args.family, args.agents, options, args.family_seeds)
     return inputs
 
 
@@ -124,6 +134,11 @@ def _command(args: argparse.Namespace) -> str:
     words = ["mas-bdd", "bench", *args.specs]
     if args.family:
         words += ["--family", args.family, "--agents", *map(str, args.agents)]
+        for o in ("size", "obstacles"):
+            if getattr(args, o) is not None:
+                words += [f"--{o}", str(getattr(args, o))]
+        if args.family_seeds:
+            words += ["--family-seeds", *map(str, args.family_seeds)]
     words += ["--methods", *args.methods]
     if args.gammas:
         words += ["--gammas", *(f"{g:g}" for g in args.gammas)]
@@ -151,6 +166,8 @@ def _command(args: argparse.Namespace) -> str:
 def _config(args: argparse.Namespace, workers: int) -> dict[str, Any]:
     return {"command": _command(args), "specs": args.specs, "family": args.family,
             "agents": sorted(set(args.agents)) if args.agents else None,
+            "size": args.size, "obstacles": args.obstacles,
+            "family_seeds": sorted(set(args.family_seeds)) if args.family_seeds else None,
             "methods": list(dict.fromkeys(args.methods)),
             "gammas": sorted(set(args.gammas)) if args.gammas else None,
             "etas": sorted(set(args.etas)) if args.etas else None, "runs": args.runs,

@@ -9,7 +9,7 @@ machine hits every point alike; records are reported in :attr:`Task.order`.
 from __future__ import annotations
 
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -85,20 +85,25 @@ def spec_input(path: str) -> Input:
     return _load(path, path, text, generated=False)
 
 
-def family_inputs(family: str, agents: Sequence[int]) -> list[Input]:
-    """The members of ``family`` for each number of agents (ascending, without repeats)."""
+def family_inputs(family: str, agents: Sequence[int], options: Mapping[str, int] | None = None,
+                  seeds: Sequence[int] | None = None) -> list[Input]:
+    """The members of ``family`` for each number of agents (ascending, without repeats)
+    with the family's ``options`` (``size``, ``obstacles``) and, for each number, one
+    member per seed in ``seeds`` (None: the family's default)."""
     from mas_bdd.io.families import FamilyError, family_text
 
     out = []
     with tempfile.TemporaryDirectory(prefix="mas-bdd-bench-") as tmp:
         for n in sorted(set(agents)):
-            try:
-                text = family_text(family, n)
-            except FamilyError as e:
-                raise BenchError(str(e)) from None
-            path = Path(tmp) / f"{family}-{n}.toml"
-            path.write_text(text, encoding="utf-8")
-            out.append(_load(path, family, text, generated=True))
+            for seed in sorted(set(seeds)) if seeds else [None]:
+                extra = dict(options or {}) | ({} if seed is None else {"seed": seed})
+                try:
+                    text = family_text(family, n, **extra)
+                except FamilyError as e:
+                    raise BenchError(str(e)) from None
+                path = Path(tmp) / f"{family}-{n}-{seed}.toml"
+                path.write_text(text, encoding="utf-8")
+                out.append(_load(path, family, text, generated=True))
     return out
 
 
