@@ -266,7 +266,8 @@ def check_random_arena(p, n: int, size: int, obstacles: int) -> None:
 
 @pytest.mark.parametrize(("n", "size", "obstacles", "seed"), [
     (2, 10, 0, 0), (2, 21, 4, 0), (3, 21, 12, 5), (5, 16, 3, 2), (8, 30, 10, 1),
-    (16, 40, 12, 3), (32, 48, 20, 4)])
+    (16, 40, 12, 3), (32, 48, 20, 4),
+    (3, 16, 25, 6), (4, 20, 40, 0)])  # crowded: without the search, a target is walled off
 def test_random_arenas_keep_their_promises(tmp_path, n, size, obstacles, seed):
     p = load(tmp_path, "random-swap", n, size=size, obstacles=obstacles, seed=seed)
     assert p.name == f"random-swap-{n}-agents-{size}x{size}-{obstacles}-obstacles-seed-{seed}"
@@ -338,6 +339,7 @@ def test_unicycle_geometry(tmp_path):
 
 def test_unicycle_abstraction_is_nondeterministic(tmp_path):
     a = load(tmp_path, "unicycle-swap", 2, size=17).agents[0]
+    assert (np.asarray(a.dynamics.disturbance)[:2] > 0).all()  # sampled with a disturbance
     ctx = Context()
     x, u = declare_agent(ctx, a.name, a.grid, len(a.inputs))
     model = SymbolicModel.build(ctx, a.grid, a.inputs, a.dynamics, x, u)
