@@ -346,11 +346,15 @@ def test_unicycle_abstraction_is_nondeterministic(tmp_path):
     pairs = ctx.count(model.admissible, [*x, u])
     assert model.num_transitions() >= 4 * pairs  # 2 or 3 cells in x and in y
     rng = np.random.default_rng(0)
-    found = list(ctx.values(model.admissible, [*x, u]))
-    for k in rng.choice(len(found), 50, replace=False):
-        values = dict(zip([*x, u], found[k], strict=True))
+    checked = 0
+    while checked < 50:
+        values = {**model.cell_values(rng.integers(a.grid.shape)),
+                  u: int(rng.integers(len(a.inputs)))}
+        if ctx.restrict(model.admissible, values) == ctx.false:
+            continue  # the reach set leaves the arena
         successors = ctx.count(ctx.restrict(model.transitions, values), model.x_post)
         assert 4 <= successors <= 9
+        checked += 1
 
 
 def test_lone_unicycle_reaches_its_target(tmp_path):
