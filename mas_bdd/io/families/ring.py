@@ -25,6 +25,7 @@ from mas_bdd.io.families.common import (
     agent_count,
     clash,
     gap,
+    integer,
     planar_arena,
     spec_text,
     square,
@@ -83,8 +84,8 @@ class Ring:
         room = self.obstacle[1] - self.centre + self.target_half + self.lane
         for k, p in enumerate(starts, 1):
             if gap(p, (self.centre, self.centre)) < room:
-                return (f"a{k}'s target around {self.antipode(p)} would lie within "
-                        f"{self.lane} cell(s) of the central obstacle")
+                return (f"a{k}'s target around {self.antipode(p)} would leave fewer than "
+                        f"{self.lane} free cell(s) between it and the central obstacle")
         return None
 
     def capacity(self) -> int:
@@ -118,8 +119,7 @@ def _capacity(ring: Ring) -> int:
 def ring_of(size: object, inset: int, least: float, target_half: float, lane: int) -> Ring:
     """The ring on an arena of side ``size`` (checked: at most :data:`MAX_SIZE`, and
     large enough for 2 agents)."""
-    if isinstance(size, bool) or not isinstance(size, int):
-        raise FamilyError(f"--size must be an integer, got {size!r}")
+    size = integer(size, "size", 1)
     smallest = _smallest(inset, least, target_half, lane)
     if not smallest <= size <= MAX_SIZE:
         raise FamilyError(f"--size must be from {smallest} to {MAX_SIZE} (a smaller arena "
