@@ -19,6 +19,14 @@ pytestmark = pytest.mark.skipif(Context().backend_name != "dd.cudd",
                                 reason="the cap is CUDD's")
 
 
+@pytest.fixture(autouse=True)
+def nothing_else_resident(monkeypatch):
+    """The cap is the whole process's, and the BDD manager gets what the rest of the
+    process leaves; here the rest counts as nothing, so these tests see the manager's cap
+    alone whatever the test process holds (test_memory_budget.py caps fresh processes)."""
+    monkeypatch.setattr("mas_bdd.budget.resident_bytes", lambda pid="self": 0)
+
+
 def test_a_run_at_the_cap_is_a_result_naming_the_step():
     problem = load_spec(SPEC)
     r = synthesize(problem, "monolithic", max_memory=TIGHT)

@@ -134,7 +134,7 @@ class Grid:
 
     def centres_of(self, cells: slice) -> np.ndarray:
         """Centres of a range of cells (flat indices in C order), shape ``(cells, dim)``."""
-        flat = np.arange(self.num_cells)[cells]
+        flat = np.arange(*cells.indices(self.num_cells))  # never all cells for a block
         return self.centre(np.stack(np.unravel_index(flat, self.shape), axis=-1))
 
     def centre(self, index: np.ndarray) -> np.ndarray:

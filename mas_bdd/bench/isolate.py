@@ -20,6 +20,7 @@ from typing import Any
 
 import mas_bdd
 from mas_bdd.bench.grid import Task
+from mas_bdd.budget import resident_bytes
 from mas_bdd.bench.worker import MARK, OOM_WORDS
 
 POLL = 0.05  # seconds between checks of the child's time and memory
@@ -37,15 +38,6 @@ class Limits:
     @property
     def memory_bytes(self) -> int | None:
         return None if self.memory_gb is None else int(self.memory_gb * GIB)
-
-
-def _rss_bytes(pid: int) -> int | None:
-    """Resident memory of ``pid`` (Linux /proc), None where it cannot be read."""
-    try:
-        fields = Path(f"/proc/{pid}/statm").read_text().split()
-        return int(fields[1]) * os.sysconf("SC_PAGE_SIZE")
-    except (OSError, ValueError, IndexError):
-        return None
 
 
 class _Reader(threading.Thread):
@@ -143,7 +135,7 @@ def _supervise(task: Task, limits: Limits) -> dict[str, Any]:
                 break
             except subprocess.TimeoutExpired:
                 pass
-            rss = _rss_bytes(proc.pid) or 0
+            rss = resident_bytes(proc.pid) or 0
             peak = max(peak, rss)
             if limit is not None and rss > limit:
                 killed = "out-of-memory"

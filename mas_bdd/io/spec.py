@@ -45,9 +45,11 @@ from mas_bdd.abstraction import (
     unicycle,
     vehicle,
 )
+from mas_bdd.abstraction.budget import abstraction_bytes
 from mas_bdd.automata import Automaton, AutomatonError, HOAError, for_games, from_hoa
 from mas_bdd.ltl import LTLSyntaxError, parse
 from mas_bdd.mas import Agent, PairBarrier, Problem, ProblemError, all_pairs
+from mas_bdd.budget import physical_bytes
 
 
 class SpecError(ValueError):
@@ -274,6 +276,7 @@ def _agent(r: _Reader, raw: Any, k: int, arena: Mapping[str, Any],
         raise r.fail(where("position_dims"), f"expected a list of distinct dimensions in "
                      f"0..{dim - 1}, got {_show(pos)}")
     inputs = _inputs(r, merged["inputs"], where("inputs"))
+    _check_size(r, grid, len(inputs), name, where)
     dynamics = _dynamics(r, merged.get("dynamics", "single_integrator"), where("dynamics"), dim,
                          inputs, Path(r.path).parent)
     if dynamics.input_dim != inputs.shape[1] or dynamics.state_dim != dim:
@@ -308,6 +311,23 @@ def _agent(r: _Reader, raw: Any, k: int, arena: Mapping[str, Any],
                             tuple(pos)))
     return Agent(name, grid, inputs, dynamics, task, tuple(boxes), initial, tuple(pos),
                  automaton)
+
+
+def _check_size(r: _Reader, grid: Grid, num_inputs: int, name: str,
+                where: Callable[[str], str]) -> None:
+    """Refuse a grid whose abstraction needs more memory than the machine has (before any
+    array exists), naming the fields that set its size."""
+    need = abstraction_bytes(grid, num_inputs, atoms=1)
+    have = physical_bytes()
+    if have is None or need <= have:
+        return
+    cells = " × ".join(f"{n:,}" for n in grid.shape)
+    gib = need / 2**30
+    raise r.fail(where("eta"), f"the grid of agent {name!r} has {grid.num_cells:,} cells "
+                 f"({cells}): abstracting it needs about "
+                 f"{f'{gib:,.0f}' if gib < 1e6 else f'{gib:.1e}'} GiB of memory, more than "
+                 f"this machine's {have / 2**30:,.0f} GiB; a larger {where('eta')} or a "
+                 f"smaller {where('upper')} − {where('lower')} gives fewer cells")
 
 
 def _automaton(r: _Reader, value: Any, field: str) -> Automaton:

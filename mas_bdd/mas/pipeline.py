@@ -29,6 +29,7 @@ from mas_bdd.mas.setup import (
 )
 from mas_bdd.progress import Report, Reporter
 from mas_bdd.symbolic import BDDNode, Context, IntVar
+from mas_bdd.budget import ArraysTooLarge, mib
 from mas_bdd.synthesis import (
     Controller,
     ControllerKind,
@@ -131,15 +132,19 @@ def synthesize(problem: Problem, method: Method | str = Method.PROPOSED,
         if not (isinstance(e, MemoryError) or ctx.out_of_memory()):
             raise
         step = reporter.step
+        why = str(e) if isinstance(e, ArraysTooLarge) else None
     # outside the handler, so the traceback's frames (and their BDDs) are gone
-    used = ctx.memory_in_use()
-    held = "" if used is None else f"; the BDD manager holds {used / 2**20:.0f} MiB"
-    cap = "" if ctx.max_memory is None else f" of its {ctx.max_memory / 2**20:.0f} MiB cap"
+    if why is None:
+        used = ctx.memory_in_use()
+        why = "" if used is None else f"the BDD manager holds {mib(used)}"
+        if ctx.manager_cap is not None:
+            why += f" of the {mib(ctx.manager_cap)} it may take under the process's " \
+                   f"{mib(ctx.max_memory)} cap"
     times = dict(clock.times)
     times["total"] = time.perf_counter() - start
     return Result(problem, method, False, None, [], {}, times, step,
-                  f"out of memory at step '{step}'{held}{cap}", out_of_memory=True,
-                  context=ctx, layout=layout)
+                  f"out of memory at step '{step}'" + (f": {why}" if why else ""),
+                  out_of_memory=True, context=ctx, layout=layout)
 
 
 def _synthesize(problem: Problem, method: Method, local: ControllerKind, ctx: Context,

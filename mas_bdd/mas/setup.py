@@ -15,6 +15,7 @@ from enum import Enum
 import numpy as np
 
 from mas_bdd.abstraction import LabellingError, SymbolicModel, atom_labels
+from mas_bdd.abstraction.budget import abstraction_budget
 from mas_bdd.automata import Automaton, AutomatonError, for_games
 from mas_bdd.ltl import Formula, LTLSyntaxError, ap_polarities, parse
 from mas_bdd.mas.problem import Agent, Problem
@@ -202,19 +203,22 @@ def build_agents(problem: Problem, tasks: list[tuple[Formula | None, Automaton]]
     for a, f, aut, (x, u, q) in zip(problem.agents, formulas, automata, variables,
                                     strict=True):
         clock.agent = a.name
-        try:
-            model = clock.run("abstraction", SymbolicModel.build, ctx, a.grid, a.inputs,
-                              a.dynamics, x, u)
-        except (ValueError, TypeError, ArithmeticError, LookupError, AttributeError) as e:
-            # a user model's failure too; the memory cap is the caller's to report
-            if ctx.out_of_memory():
-                raise MemoryError(str(e)) from e
-            raise ProblemError(f"agent {a.name!r}: the dynamics cannot be abstracted: "
-                               f"{type(e).__name__}: {e}", a.name, "dynamics") from e
-        try:
-            atoms, avoided = clock.run("abstraction", _atoms, a, model, f, aut)
-        except LabellingError as e:
-            raise _task_error(a, e) from e
+        budget = clock.run("abstraction", abstraction_budget, ctx, a.grid, len(a.inputs),
+                           len(a.regions), f"the abstraction of agent {a.name!r}")
+        with budget as chunk:  # checked on entering, within the step
+            try:
+                model = clock.run("abstraction", SymbolicModel.build, ctx, a.grid, a.inputs,
+                                  a.dynamics, x, u, chunk)
+            except (ValueError, TypeError, ArithmeticError, LookupError, AttributeError) as e:
+                # a user model's failure too; the memory cap is the caller's to report
+                if ctx.out_of_memory():
+                    raise MemoryError(str(e)) from e
+                raise ProblemError(f"agent {a.name!r}: the dynamics cannot be abstracted: "
+                                   f"{type(e).__name__}: {e}", a.name, "dynamics") from e
+            try:
+                atoms, avoided = clock.run("abstraction", _atoms, a, model, f, aut)
+            except LabellingError as e:
+                raise _task_error(a, e) from e
         prod = clock.run("translation", ProductAgent.build, model, aut, q, atoms)
         cell = _initial_cell(a, model, avoided)
         avoided_by[a.name] = avoided

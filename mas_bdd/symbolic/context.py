@@ -30,8 +30,9 @@ except ImportError:  # pragma: no cover - depends on the platform
 
 import dd.autoref as _autoref
 
+from mas_bdd.budget import manager_cap
+
 BDDNode = Any  # a node (``Function``) of the context's manager
-MEMORY_MARGIN = 0.85  # share of max_memory handed to CUDD as its hard cap
 FULL = 0.9  # a failed operation with this share of CUDD's cap in use ran out of memory
 
 
@@ -66,8 +67,10 @@ class Context:
 
     ``backend`` is ``"auto"`` (CUDD when it loads, else the pure-Python ``dd.autoref``),
     ``"cudd"`` or ``"autoref"``.  ``reordering`` switches CUDD's dynamic reordering.
-    ``max_memory`` (bytes, CUDD only) caps the manager: an operation that would grow it
-    past the cap fails (:meth:`out_of_memory` then says so) and the manager stays usable.
+    ``max_memory`` (bytes, CUDD only) caps the whole process's resident memory: the
+    manager gets what the rest of the process leaves (:mod:`mas_bdd.budget`,
+    which also makes room for large arrays), an operation that would grow it past its cap
+    fails (:meth:`out_of_memory` then says so) and the manager stays usable.
     """
 
     backend: str = "auto"
@@ -75,6 +78,7 @@ class Context:
     max_memory: int | None = None
     bdd: Any = field(init=False)
     backend_name: str = field(init=False)
+    manager_cap: int | None = field(init=False, default=None)  # bytes the manager may hold
     _vars: dict[str, IntVar] = field(init=False, default_factory=dict)
     _post: dict[str, IntVar] = field(init=False, default_factory=dict)
 
@@ -85,13 +89,11 @@ class Context:
         if choice in ("auto", "cudd") and _HAVE_CUDD:
             self.bdd = _cudd.BDD()
             self.bdd.configure(reordering=self.reordering)
+            self.backend_name = "dd.cudd"
             if self.max_memory is not None:
                 if self.max_memory <= 0:
                     raise ValueError(f"max_memory must be positive, got {self.max_memory}")
-                # CUDD checks its cap only when it takes a new block of nodes, and its
-                # tables grow past it: keep a margin below what was asked for
-                self.bdd.configure(max_memory=int(self.max_memory * MEMORY_MARGIN))
-            self.backend_name = "dd.cudd"
+                self.cap_manager(manager_cap(self.max_memory, self.memory_in_use()))
         elif choice == "cudd":
             raise RuntimeError("dd.cudd cannot be loaded on this machine")
         else:
@@ -122,12 +124,18 @@ class Context:
             warnings.simplefilter("ignore")
             return int(self.bdd.statistics()["peak_live_nodes"])
 
+    def cap_manager(self, nbytes: int) -> None:
+        """Cap the (CUDD) manager at ``nbytes``; :mod:`mas_bdd.budget` moves it
+        while large arrays live beside the BDDs."""
+        self.manager_cap = int(nbytes)
+        self.bdd.configure(max_memory=self.manager_cap)
+
     def out_of_memory(self) -> bool:
-        """Whether the manager has reached its ``max_memory`` cap (after a failed
-        operation: CUDD reports the failure as a NULL result)."""
+        """Whether the manager has reached its cap (after a failed operation: CUDD
+        reports the failure as a NULL result)."""
         used = self.memory_in_use()
-        return (self.max_memory is not None and used is not None
-                and used >= FULL * self.max_memory * MEMORY_MARGIN)
+        return (self.manager_cap is not None and used is not None
+                and used >= FULL * self.manager_cap)
 
     # ------------------------------------------------------------------ declaring
     def declare_block(

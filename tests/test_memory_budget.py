@@ -1,0 +1,111 @@
+"""``--memory`` caps the whole process, abstraction arrays included, in fresh processes:
+a run stays below the cap (peak resident memory from ``wait4``), a grid whose arrays
+cannot fit is refused at step 'abstraction' before they exist (exit 3, the estimate
+named), and a grid no machine here can abstract is bad input (exit 2, the field and the
+cell count named)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+import threading
+from pathlib import Path
+
+import pytest
+
+from mas_bdd.abstraction import Grid
+from mas_bdd.abstraction.budget import abstraction_bytes, chunk_within, labelling_bytes
+from mas_bdd.abstraction.model import CHUNK
+from mas_bdd.symbolic import Context
+
+pytestmark = [
+    pytest.mark.skipif(not Path("/proc/self/statm").exists(), reason="reads /proc"),
+    pytest.mark.skipif(Context().backend_name != "dd.cudd", reason="the cap is CUDD's"),
+]
+MIB = 2**20
+
+
+def spec(tmp_path: Path, upper: str, eta: str = "[1, 1]", inputs: int = 8) -> Path:
+    """One agent on ``0 .. upper`` that starts in its target (little synthesis)."""
+    moves = [[dx, dy] for dx in range(-2, 3) for dy in range(-2, 3) if (dx, dy) != (0, 0)]
+    path = tmp_path / "grid.toml"
+    path.write_text(textwrap.dedent(f"""\
+        name = "grid"
+        [arena]
+        lower = [0, 0]
+        upper = {upper}
+        eta = {eta}
+        inputs = {moves[:inputs]}
+        [regions]
+        t1 = [[-0.5, 2.5], [-0.5, 2.5]]
+        [[agents]]
+        name = "a1"
+        initial = [0, 0]
+        task = "F t1"
+        """))
+    return path
+
+
+def run_capped(argv: list[str], timeout: float = 120) -> tuple[int, str, int]:
+    """Exit status, standard error and peak resident bytes of ``mas-bdd ARGV`` (the
+    child's own peak, from ``wait4``); killed after ``timeout`` seconds."""
+    proc = subprocess.Popen([sys.executable, "-m", "mas_bdd.cli", *argv],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    timer = threading.Timer(timeout, proc.kill)
+    timer.start()
+    try:
+        err = proc.stderr.read().decode()
+        _, status, usage = os.wait4(proc.pid, 0)
+    finally:
+        timer.cancel()
+    assert "Traceback" not in err, err
+    return os.waitstatus_to_exitcode(status), err, usage.ru_maxrss * 1024
+
+
+def test_a_capped_run_stays_below_the_cap(tmp_path):
+    # 256 x 256 cells x 16 inputs: the default block (2**20 codes) alone takes ~140 MiB of
+    # arrays, more than this cap leaves beside the interpreter; built in smaller blocks
+    cap = 0.12
+    path = spec(tmp_path, "[255, 255]", inputs=16)
+    status, err, peak = run_capped(["run", str(path), "--memory", str(cap), "--quiet",
+                                    "--out", str(tmp_path / "out")])
+    assert status in (0, 3), err
+    assert peak <= cap * 2**30, f"peak {peak / MIB:.0f} MiB above the cap; {err}"
+    if status == 3:
+        assert "out of memory at step" in err
+
+
+def test_arrays_that_cannot_fit_are_refused_before_they_exist(tmp_path):
+    path = spec(tmp_path, "[10000, 10000]")
+    status, err, peak = run_capped(["run", str(path), "--memory", "0.3", "--quiet",
+                                    "--out", str(tmp_path / "out")], timeout=30)
+    assert status == 3, err
+    assert "out of memory at step 'abstraction'" in err
+    assert "10,001 × 10,001 cells" in err and "MiB of arrays" in err
+    assert peak < 0.3 * 2**30
+
+
+@pytest.mark.parametrize(("upper", "eta", "cells"), [
+    ("[10, 10]", "[0.0001, 0.0001]", "10,000,200,001 cells (100,001 × 100,001)"),
+    ("[1e12, 1e12]", "[1, 1]", "1,000,000,000,001 × 1,000,000,000,001"),
+])
+def test_a_grid_beyond_the_machine_is_bad_input(tmp_path, capsys, upper, eta, cells):
+    from mas_bdd.cli import main
+
+    path = spec(tmp_path, upper, eta)
+    assert main(["run", str(path), "--quiet", "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}: field 'arena.eta'" in err and cells in err
+    assert "arena.upper" in err and "GiB of memory" in err
+
+
+def test_the_estimate_grows_with_the_grid_and_blocks_shrink_with_the_room():
+    small, large = Grid((0, 0), (99, 99), (1, 1)), Grid((0, 0), (999, 999), (1, 1))
+    assert labelling_bytes(large, 1) > 50 * labelling_bytes(small, 1)
+    assert labelling_bytes(small, 0) == 0
+    assert abstraction_bytes(large, 8, 1, chunk=2**12) < abstraction_bytes(large, 8, 1)
+    assert chunk_within(large, 10**12) == CHUNK
+    assert chunk_within(large, 64 * MIB) < CHUNK
+    assert chunk_within(large, 0) >= 2**12
