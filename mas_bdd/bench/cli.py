@@ -14,22 +14,18 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from mas_bdd.bench.executors import EXECUTORS, ExecutorError, default_workers, open_executor
+from mas_bdd.bench.executors import EXECUTORS
 from mas_bdd.bench.grid import (
     LAYOUTS,
     METHODS,
     BenchError,
     Input,
     Options,
+    Task,
     build_tasks,
     family_inputs,
     spec_input,
 )
-from mas_bdd.bench.isolate import Limits
-from mas_bdd.bench.machine import machine_info
-from mas_bdd.bench.plots import plot_all
-from mas_bdd.bench.records import medians
-from mas_bdd.bench.report import markdown, write_all
 
 
 def _number(kind: type, check, what: str):
@@ -99,6 +95,10 @@ def add_bench_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
                    help="skip the closed-loop simulation")
     p.add_argument("--quiet", action="store_true",
                    help="no progress bar and no summary (errors only)")
+    p.add_argument("--resume", action="store_true",
+                   help="keep the runs already recorded in NAME.json (same point, same "
+                   "options) and run only the rest; the files are rewritten after every "
+                   "run, so a stopped sweep loses only the runs in flight")
     p.set_defaults(func=cmd_bench)
     return p
 
@@ -113,9 +113,22 @@ def _inputs(args: argparse.Namespace) -> list[Input]:
         raise BenchError("--agents needs --family")
     if args.family is not None and args.agents is None:
         raise BenchError(f"--family {args.family} needs --agents N [N ...]")
+    seen: dict[str, str] = {}
+    for s in args.specs:
+        where = str(Path(s).resolve())
+        if where in seen:
+            raise BenchError(f"{s} is given twice (as {seen[where]} before)")
+        seen[where] = s
     inputs = [spec_input(s) for s in args.specs]
     if args.family is not None:
         inputs += family_inputs(args.family, args.agents)
+    names: dict[str, Input] = {}
+    for inp in inputs:
+        if inp.name in names:
+            raise BenchError(f"{names[inp.name].source} and {inp.source} both name their spec "
+                             f"{inp.name!r}; the records and tables tell specs apart by name, "
+                             "so give them different names")
+        names[inp.name] = inp
     return inputs
 
 
@@ -145,6 +158,8 @@ def _command(args: argparse.Namespace) -> str:
         words += ["--seed", str(args.seed)]
     if not args.simulate:
         words.append("--no-simulate")
+    if args.resume:
+        words.append("--resume")
     return shlex.join(words)
 
 
@@ -187,7 +202,52 @@ class _Bar:
             self.bar.close()
 
 
+RESUME_KEYS = ("layout", "reordering", "timeout", "memory_gb", "simulate", "seed")
+"""What a resumed sweep must share with the one it continues: everything a run's record
+depends on besides its point (the executor and workers do not change a record)."""
+
+
+def _run_key(record: dict[str, Any] | Task) -> tuple:
+    """A run's identity: its point and its number."""
+    keys = ("spec", "source", "method", "gamma", "eta", "agents", "run")
+    if isinstance(record, dict):
+        return tuple(record[k] for k in keys)
+    return tuple(getattr(record, k) for k in keys)
+
+
+def _resumed(prefix: Path, config: dict[str, Any]) -> dict[tuple, dict[str, Any]]:
+    """The records of the sweep at ``prefix`` to keep, by run; BenchError if its options
+    differ from ``config``'s."""
+    from mas_bdd.bench.records import complete
+    from mas_bdd.bench.report import paths, read_records
+
+    try:
+        old = read_records(prefix)
+    except ValueError as e:
+        raise BenchError(f"--resume: {e}") from None
+    if old is None:
+        return {}
+    for k in RESUME_KEYS:
+        if old["config"].get(k) != config[k]:
+            raise BenchError(f"--resume: {paths(prefix)['json']} was made with {k} = "
+                             f"{old['config'].get(k)!r}, this sweep has {config[k]!r}; "
+                             "continue it with the same options, or give another --out")
+    try:
+        return {_run_key(r): complete(r) for r in old["runs"]}
+    except (KeyError, TypeError, ValueError, AttributeError) as e:
+        raise BenchError(f"--resume: {paths(prefix)['json']}: a record cannot be read "
+                         f"({e})") from None
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
+    from mas_bdd.bench.executors import ExecutorError, default_workers, open_executor
+    from mas_bdd.bench.isolate import Limits
+    from mas_bdd.bench.machine import machine_info
+    from mas_bdd.bench.plots import plot_all
+    from mas_bdd.bench.records import complete, medians
+    from mas_bdd.bench.report import markdown, paths, write_all, write_records
+    from mas_bdd.files import check_writable
+
     if args.scheduler and args.executor != "dask":
         return _fail("--scheduler needs --executor dask")
     try:
@@ -199,29 +259,57 @@ def cmd_bench(args: argparse.Namespace) -> int:
     prefix = Path(args.out) if args.out else Path("results") / f"bench-{inputs[0].name}"
     if prefix.is_dir():
         return _fail(f"--out {prefix}: is a folder; give DIR/NAME (files NAME.json, ...)")
+    try:
+        check_writable(prefix.parent)
+    except OSError as e:
+        return _fail(f"--out {prefix}: cannot write in {prefix.parent}: {e.strerror or e}")
     workers = args.workers or default_workers()
+    config = _config(args, workers)
+    try:
+        kept = _resumed(prefix, config) if args.resume else {}
+    except BenchError as e:
+        return _fail(str(e))
+    order = {_run_key(t): t.order for t in tasks}
+    todo = [t for t in tasks if _run_key(t) not in kept]
+    machine = machine_info()
+
+    def data() -> dict[str, Any]:
+        runs = sorted(kept.values(), key=lambda r: order.get(_run_key(r), (len(order),)))
+        return {"machine": machine, "config": config, "runs": runs, "medians": medians(runs)}
+
     limits = Limits(args.timeout, args.memory)
+
+    def finished(record: dict[str, Any]) -> None:
+        bar(record)
+        kept[_run_key(record)] = complete(record)
+        write_records(prefix, data())
+
     try:
         with open_executor(args.executor, workers, args.scheduler) as run:
-            bar = _Bar(len(tasks), args.quiet)
+            bar = _Bar(len(todo), args.quiet)  # once the executor is up
             try:
-                records = run(tasks, limits, bar)
+                run(todo, limits, finished)
             finally:
                 bar.close()
     except ExecutorError as e:
         return _fail(str(e))
     except KeyboardInterrupt:
-        print("mas-bdd: bench: interrupted; no files written", file=sys.stderr)
+        print(f"mas-bdd: bench: interrupted; {paths(prefix)['json']} holds the {len(kept)} "
+              "finished run(s) (continue with --resume)", file=sys.stderr)
         return 130
-    data = {"machine": machine_info(), "config": _config(args, workers), "runs": records,
-            "medians": medians(records)}
+    except OSError as e:
+        return _fail(f"--out {prefix}: cannot write {e.filename or prefix}: {e.strerror or e}")
+    final = data()
     try:
-        written = write_all(prefix, data)
-        written += plot_all(prefix, data)
+        written = write_all(prefix, final)
+        written += plot_all(prefix, final)
     except OSError as e:
         return _fail(f"--out {prefix}: cannot write {e.filename or prefix}: {e.strerror or e}")
     if not args.quiet:
-        print(markdown(data, f"Benchmark {prefix.name}"))
+        if len(todo) < len(tasks):
+            print(f"kept {len(tasks) - len(todo)} recorded run(s) of {paths(prefix)['json']}, "
+                  f"ran {len(todo)}")
+        print(markdown(final, f"Benchmark {prefix.name}"))
         for path in written:
             print(f"wrote {path}")
-    return 1 if any(r["status"] == "error" for r in records) else 0
+    return 1 if any(r["status"] == "error" for r in final["runs"]) else 0

@@ -4,6 +4,9 @@ Every executor runs each task through :func:`mas_bdd.bench.isolate.run_isolated`
 fresh child process per run, limits enforced there), so the records agree apart from
 the measured fields; they come back in the tasks' :attr:`~mas_bdd.bench.grid.Task.order`.
 
+A run whose Dask worker is lost (Dask gives up after its ``allowed-failures``) is
+submitted again, up to :data:`RETRIES` times, then recorded as an error naming the loss.
+
 ``with open_executor(kind, workers, scheduler) as run:`` sets the executor up (a pool, a
 Dask client: failures are :class:`ExecutorError`) before anything runs; ``run(tasks,
 limits, on_done)`` then gives the records, calling ``on_done(record)`` as each run ends
@@ -21,13 +24,13 @@ from contextlib import ExitStack, contextmanager
 from typing import Any
 
 from mas_bdd.bench.grid import Task
-from mas_bdd.bench.isolate import Limits, run_isolated
+from mas_bdd.bench.isolate import Limits, base_record, run_isolated
 from mas_bdd.bench.orphans import exit_with_parent
-from mas_bdd.bench.records import complete
 
 EXECUTORS = ("sequential", "process", "dask")
 DASK_HINT = "install the dask extra: pip install 'mas_bdd[dask]'"
 CONNECT_TIMEOUT = 10  # seconds to reach a Dask scheduler
+RETRIES = 2  # resubmissions of a run whose Dask worker was lost (beyond Dask's own)
 
 Record = dict[str, Any]
 Done = Callable[[Record], None]
@@ -45,6 +48,8 @@ def default_workers() -> int:
 def _collect(tasks: Sequence[Task], finished: Iterator[tuple[Task, Record]],
              on_done: Done | None) -> list[Record]:
     """The records of ``finished`` (in any order) in the tasks' order."""
+    from mas_bdd.bench.records import complete  # (loads the pipeline's step names)
+
     out = {}
     for task, record in finished:
         out[task.index] = record
@@ -100,9 +105,24 @@ def _dask(stack: ExitStack, workers: int, scheduler: str | None) -> Run:
 
     def finished(tasks: Sequence[Task], limits: Limits) -> Iterator[tuple[Task, Record]]:
         futures = {client.submit(run_isolated, t, limits, pure=False): t for t in tasks}
+        lost = dict.fromkeys((t.index for t in tasks), 0)
+        queue = dask_completed(list(futures))
         try:
-            for f in dask_completed(list(futures)):
-                yield futures[f], f.result()
+            for f in queue:
+                task = futures.pop(f)
+                try:
+                    record = f.result()
+                except Exception as e:  # run_isolated never fails: the worker was lost
+                    lost[task.index] += 1
+                    if lost[task.index] <= RETRIES:
+                        again = client.submit(run_isolated, task, limits, pure=False)
+                        futures[again] = task
+                        queue.add(again)
+                        continue
+                    record = {**base_record(task), "status": "error", "step": None,
+                              "message": f"the Dask worker running it was lost "
+                              f"{lost[task.index]} times ({type(e).__name__}: {e})"[:500]}
+                yield task, record
         finally:
             client.cancel([f for f in futures if not f.done()])
 

@@ -20,8 +20,8 @@ from typing import Any
 
 import mas_bdd
 from mas_bdd.bench.grid import Task
-from mas_bdd.budget import resident_bytes
 from mas_bdd.bench.worker import MARK, OOM_WORDS
+from mas_bdd.budget import resident_bytes
 
 POLL = 0.05  # seconds between checks of the child's time and memory
 PACKAGE_ROOT = Path(mas_bdd.__file__).absolute().parents[1]  # where children import it from

@@ -5,27 +5,17 @@ problem (and cell width η), one line per method and a dashed one for the propos
 method's pruned Ĉ_S (the paper's Fig. 1; an unrealisable point is a cross on the time
 panel).  When the number of agents varies (a family):
 synthesis time against agents on a log scale, one line per method (and γ, η), runs that
-did not finish as crosses at the time cap.
+did not finish at the top of the panel, marked by the cap that stopped them (a cross for
+the time cap, a triangle for the memory cap).  Time axes start at zero (linear) and log
+axes have plain tick labels.
 """
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 from typing import Any
 
-
-def available() -> bool:
-    return importlib.util.find_spec("matplotlib") is not None
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+from mas_bdd.sim.figures import available, figure, save
 
 
 def _by(rows: list[dict[str, Any]], *keys: str) -> dict[tuple, list[dict[str, Any]]]:
@@ -40,11 +30,11 @@ def _gamma_plots(prefix: Path, rows: list[dict[str, Any]]) -> list[Path]:
               if len({r["gamma"] for r in v}) > 1}
     if not panels:
         return []
-    plt = _pyplot()
     written = []
     for what, label in (("size", "controller size (state-input pairs)"),
                         ("time", "synthesis time (s)")):
-        fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 4), squeeze=False)
+        fig = figure(figsize=(5.5 * len(panels) + 1, 4))
+        axes = fig.subplots(1, len(panels), squeeze=False)
         for ax, ((spec, _, eta), mine) in zip(axes[0], panels.items(), strict=True):
             for (method,), pts in _by(mine, "method").items():
                 pts = sorted(pts, key=lambda r: r["gamma"])
@@ -69,48 +59,72 @@ def _gamma_plots(prefix: Path, rows: list[dict[str, Any]]) -> list[Path]:
             ax.set_title(spec if eta is None else f"{spec}, η = {eta:g}")
             ax.set_xlabel("γ")
             ax.set_ylabel(label)
+            ax.set_ylim(bottom=0)
             ax.grid(alpha=0.3)
-            ax.legend()
+        _legend(fig, axes[0])
         path = prefix.with_name(f"{prefix.name}-gamma-{what}.png")
-        fig.savefig(path, dpi=120, bbox_inches="tight")
-        plt.close(fig)
+        save(fig, path)
         written.append(path)
     return written
 
 
-def _agents_plot(prefix: Path, rows: list[dict[str, Any]], timeout: float) -> list[Path]:
+def _legend(fig: Any, axes: Any) -> None:
+    """One legend for the panels, right of them (off the curves)."""
+    seen: dict[str, Any] = {}
+    for ax in axes:
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            seen.setdefault(label, handle)
+    if seen:
+        fig.legend(list(seen.values()), list(seen), loc="outside right upper")
+
+
+CAPS = {"timeout": ("x", "time cap"), "out-of-memory": ("v", "memory cap")}
+"""How a run that did not finish is marked, by the cap that stopped it."""
+
+
+def _agents_plot(prefix: Path, rows: list[dict[str, Any]], config: dict[str, Any]
+                 ) -> list[Path]:
     panels = {k: v for k, v in _by(rows, "source").items()
               if len({r["agents"] for r in v}) > 1}
     if not panels:
         return []
-    plt = _pyplot()
-    fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 4), squeeze=False)
+    from matplotlib.ticker import NullFormatter, ScalarFormatter
+
+    timeout, memory = config["timeout"], config.get("memory_gb")
+    caps = {"timeout": f"{timeout:g} s", "out-of-memory": f"{memory:g} GiB" if memory else ""}
+    fig = figure(figsize=(5.5 * len(panels) + 1.5, 4))
+    axes = fig.subplots(1, len(panels), squeeze=False)
     for ax, ((source,), mine) in zip(axes[0], panels.items(), strict=True):
         gammas = len({r["gamma"] for r in mine}) > 1
         etas = len({r["eta"] for r in mine}) > 1
+        top = max([timeout] + [r["time_total"] for r in mine if r["time_total"] is not None])
         for (method, gamma, eta), pts in _by(mine, "method", "gamma", "eta").items():
             pts = sorted(pts, key=lambda r: r["agents"])
             name = method + (f", γ = {gamma:g}" if gammas else "") + (
                 f", η = {'spec' if eta is None else format(eta, 'g')}" if etas else "")
             xy = [(r["agents"], r["time_total"]) for r in pts if r["time_total"] is not None]
-            lost = [(r["agents"], timeout) for r in pts if r["time_total"] is None]
             color = None
             if xy:
                 (line,) = ax.plot(*zip(*xy, strict=True), "o-", label=name, markersize=4)
                 color = line.get_color()
-            if lost:
-                ax.plot(*zip(*lost, strict=True), "x", color=color, markersize=9,
-                        label=f"{name}: not finished")
+            for status, (marker, cap) in CAPS.items():
+                lost = [r["agents"] for r in pts if r["time_total"] is None
+                        and r["status"].endswith(status)]
+                if lost:
+                    limit = f" ({caps[status]})" if caps[status] else ""
+                    ax.plot(lost, [top] * len(lost), marker, color=color, markersize=9,
+                            linestyle="none", label=f"{name}: not finished, {cap}{limit}")
         ax.set_yscale("log")
+        ax.yaxis.set_major_formatter(ScalarFormatter())
+        ax.yaxis.set_minor_formatter(NullFormatter())
         ax.set_title(source)
         ax.set_xlabel("agents")
         ax.set_ylabel("synthesis time (s)")
         ax.xaxis.get_major_locator().set_params(integer=True)
         ax.grid(alpha=0.3, which="both")
-        ax.legend()
+    _legend(fig, axes[0])
     path = prefix.with_name(f"{prefix.name}-agents-time.png")
-    fig.savefig(path, dpi=120, bbox_inches="tight")
-    plt.close(fig)
+    save(fig, path)
     return [path]
 
 
@@ -119,4 +133,4 @@ def plot_all(prefix: Path, data: dict[str, Any]) -> list[Path]:
     if not available():
         return []
     rows = data["medians"]
-    return _gamma_plots(prefix, rows) + _agents_plot(prefix, rows, data["config"]["timeout"])
+    return _gamma_plots(prefix, rows) + _agents_plot(prefix, rows, data["config"])

@@ -6,11 +6,13 @@
 from __future__ import annotations
 
 import csv
+import io
 import json
 from pathlib import Path
 from typing import Any
 
 from mas_bdd.bench.records import FIELDS, FINISHED
+from mas_bdd.files import write_text
 from mas_bdd.mas import STEPS
 
 
@@ -31,11 +33,13 @@ def csv_cell(value: Any) -> str:
 
 
 def write_csv(path: Path, records: list[dict[str, Any]]) -> None:
-    with path.open("w", newline="", encoding="utf-8") as f:
-        rows = csv.writer(f, lineterminator="\n")
-        rows.writerow(FIELDS)
-        for r in records:
-            rows.writerow([csv_cell(r[k]) for k in FIELDS])
+    """One row per record (atomically)."""
+    out = io.StringIO()
+    rows = csv.writer(out, lineterminator="\n")
+    rows.writerow(FIELDS)
+    for r in records:
+        rows.writerow([csv_cell(r[k]) for k in FIELDS])
+    write_text(path, out.getvalue())
 
 
 def _num(value: Any, fmt: str) -> str:
@@ -122,11 +126,33 @@ def markdown(data: dict[str, Any], title: str) -> str:
     return "\n".join(lines)
 
 
+def write_records(prefix: Path, data: dict[str, Any]) -> list[Path]:
+    """Write NAME.json and NAME.csv next to ``prefix`` (each atomically, so a sweep
+    stopped at any moment leaves whole files of the runs so far); their paths."""
+    out = paths(prefix)
+    write_text(out["json"], json.dumps(data, indent=2) + "\n")
+    write_csv(out["csv"], data["runs"])
+    return [out["json"], out["csv"]]
+
+
 def write_all(prefix: Path, data: dict[str, Any]) -> list[Path]:
     """Write NAME.json, NAME.csv and NAME.md next to ``prefix``; their paths."""
-    out = paths(prefix)
-    prefix.parent.mkdir(parents=True, exist_ok=True)
-    out["json"].write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
-    write_csv(out["csv"], data["runs"])
-    out["md"].write_text(markdown(data, f"Benchmark {prefix.name}"), encoding="utf-8")
-    return list(out.values())
+    written = write_records(prefix, data)
+    write_text(paths(prefix)["md"], markdown(data, f"Benchmark {prefix.name}"))
+    return [*written, paths(prefix)["md"]]
+
+
+def read_records(prefix: Path) -> dict[str, Any] | None:
+    """The NAME.json next to ``prefix`` (None if there is none); ValueError if it is not
+    a sweep's file."""
+    path = paths(prefix)["json"]
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        return None
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise ValueError(f"{path}: cannot read it ({e.__class__.__name__})") from None
+    if not (isinstance(data, dict) and isinstance(data.get("runs"), list)
+            and isinstance(data.get("config"), dict)):
+        raise ValueError(f"{path}: not the file of a sweep (no config and runs)")
+    return data
