@@ -1,62 +1,24 @@
 """mas_bdd: correct-by-construction controller synthesis for multi-agent systems.
 
 The public API, re-exported from the layers: LTL and automata, symbolic abstractions,
-games and controllers, the multi-agent pipeline, simulation and spec files.
+games and controllers, the multi-agent pipeline, simulation and spec files.  Each name is
+imported from its layer on first use (``mas_bdd.synthesize`` loads the pipeline then), so
+``import mas_bdd`` and the command line start fast.
 """
 
-from mas_bdd.abstraction import Affine, Grid, Region, SymbolicModel, single_integrator
-from mas_bdd.automata import Acceptance, AcceptanceKind, Automaton
-from mas_bdd.io import SpecError, load_spec
-from mas_bdd.ltl import Formula, LTLSyntaxError, holds_on_lasso, parse
-from mas_bdd.mas import (
-    Agent,
-    Layout,
-    Method,
-    PairBarrier,
-    Problem,
-    ProblemError,
-    Result,
-    all_pairs,
-    synthesize,
-)
-from mas_bdd.sim import Simulation, simulate
-from mas_bdd.symbolic import Context, IntVar
-from mas_bdd.synthesis import Controller, ControllerKind, Game, Player, ProductAgent
-from mas_bdd.translate import TranslationError, translate
+from mas_bdd._lazy import lazy_exports
 
-__all__ = [
-    "Acceptance",
-    "AcceptanceKind",
-    "Affine",
-    "Agent",
-    "Automaton",
-    "Context",
-    "Controller",
-    "ControllerKind",
-    "Formula",
-    "Game",
-    "Grid",
-    "IntVar",
-    "LTLSyntaxError",
-    "Layout",
-    "Method",
-    "PairBarrier",
-    "Player",
-    "Problem",
-    "ProblemError",
-    "ProductAgent",
-    "Region",
-    "Result",
-    "Simulation",
-    "SpecError",
-    "SymbolicModel",
-    "TranslationError",
-    "all_pairs",
-    "holds_on_lasso",
-    "load_spec",
-    "parse",
-    "simulate",
-    "single_integrator",
-    "synthesize",
-    "translate",
-]
+__version__ = "0.1.0"
+
+__all__, __getattr__, __dir__ = lazy_exports(__name__, globals(), {
+    "mas_bdd.abstraction": ("Affine", "Grid", "Region", "SymbolicModel", "single_integrator"),
+    "mas_bdd.automata": ("Acceptance", "AcceptanceKind", "Automaton"),
+    "mas_bdd.io": ("SpecError", "load_spec"),
+    "mas_bdd.ltl": ("Formula", "LTLSyntaxError", "holds_on_lasso", "parse"),
+    "mas_bdd.mas": ("Agent", "Layout", "Method", "PairBarrier", "Problem", "ProblemError",
+                    "Result", "all_pairs", "synthesize"),
+    "mas_bdd.sim": ("Simulation", "simulate"),
+    "mas_bdd.symbolic": ("Context", "IntVar"),
+    "mas_bdd.synthesis": ("Controller", "ControllerKind", "Game", "Player", "ProductAgent"),
+    "mas_bdd.translate": ("TranslationError", "translate"),
+})

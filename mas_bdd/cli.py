@@ -1,66 +1,43 @@
 """The ``mas-bdd`` command line: ``run`` a spec file, ``simulate`` a saved controller,
-``translate`` formulas, convert an ``automaton``.
+``translate`` formulas, convert an ``automaton``, ``gen`` a family's spec, ``bench``.
 
 Exit status: 0 success, 1 unrealisable task, 2 bad input, 3 out of memory (``run
---memory``).  Errors are one paragraph, never a traceback.
+--memory``).  Errors are one paragraph, never a traceback.  Each subcommand's handler
+imports what it needs when it runs, so ``mas-bdd --help`` loads none of the synthesis
+layers (nor matplotlib or Dask).
 """
 
 from __future__ import annotations
 
 import argparse
-import csv
-import gc
-import io
 import sys
-import time
-from collections.abc import Sequence
+import warnings
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
-from mas_bdd.abstraction import Approximation, LabellingError, cell_mask
-from mas_bdd.automata import (
-    Automaton,
-    GraphvizNotFound,
-    HOAError,
-    from_hoa,
-    to_dot,
-    to_hoa,
-    to_json,
-    to_svg,
-    write_hoa_stream,
-)
+from mas_bdd import __version__
 from mas_bdd.bench.cli import add_bench_parser
-from mas_bdd.io import (
-    ControllerFileError,
-    SpecError,
-    load_controller,
-    load_spec,
-    save_controller,
-    spec_error,
-    summary,
-    write_json,
-)
 from mas_bdd.io.families import add_gen_parser
-from mas_bdd.ltl import Formula, LTLSyntaxError, Polarity, ap_polarities, parse
-from mas_bdd.mas import (
-    STEPS,
-    BarrierError,
-    Layout,
-    Method,
-    Problem,
-    ProblemError,
-    synthesize,
-)
-from mas_bdd.progress import ProgressBar
-from mas_bdd.sim import SimulationError, plots, simulate
-from mas_bdd.sim.closed_loop import simulate_refined
-from mas_bdd.synthesis import ControllerKind
-from mas_bdd.translate import BACKENDS, TranslationError, translate
 
-# What synthesis raises for input it cannot use (as opposed to an unrealisable task,
-# which is a result) is a ProblemError naming the agent and field; spec_error() turns it
-# into the spec file's field.
-INPUT_ERRORS = (SpecError, LTLSyntaxError, TranslationError, BarrierError, LabellingError)
+if TYPE_CHECKING:
+    from mas_bdd.automata import Automaton
+    from mas_bdd.ltl import Formula
+    from mas_bdd.mas import Problem
+    from mas_bdd.sim import Simulation
+
+DESCRIPTION = ("Correct-by-construction controllers for multi-agent systems: synthesise and "
+               "simulate them from a spec file, benchmark sweeps, LTL to automata.")
+EPILOG = ("Exit status: 0 done, 1 unrealisable (bench: a run failed), 2 bad input, 3 out of "
+          "memory (--memory).  `mas-bdd COMMAND --help` describes each command.")
+METHODS = ("proposed", "monolithic", "both")
+LOCALS = ("permissive", "progress")  # mas_bdd.synthesis.ControllerKind
+LAYOUTS = ("agents", "interleaved")  # mas_bdd.mas.Layout
+FORMATS = ("dot", "hoa", "json", "svg")  # the writers of mas_bdd.automata
+BACKENDS = ("native", "spot", "auto")  # mas_bdd.translate.BACKENDS
+STREAM_FORMATS = ("hoa", "dot")
+"""Formats that hold several automata one after another (the -F output)."""
+STATS_HEADER = ("formula", "states", "acc_sets", "acceptance", "seconds")
 
 
 def _fail(message: str, status: int) -> int:
@@ -69,13 +46,19 @@ def _fail(message: str, status: int) -> int:
 
 
 def _table(rows: list[dict]) -> str:
+    """Times per step (none for a simulated controller file), controller size, domain
+    and BDD nodes, and the simulation's steps and closest distance, one row per method."""
+    from mas_bdd.mas import STEPS
+
     head = ["method", *STEPS, "total", "size", "domain", "nodes", "steps", "min dist"]
     lines = [head]
     for r in rows:
         c = r["controller"] or {}
         s = r["simulation"] or {}
         md = s.get("min_distance")
-        lines.append([r["method"], *(f"{r['times'][k]:.3f}" for k in (*STEPS, "total")),
+        times = r["times"] or {}
+        lines.append([r["method"], *(f"{times[k]:.3f}" if k in times else "-"
+                                     for k in (*STEPS, "total")),
                       str(c.get("size", "-")), str(c.get("domain", "-")),
                       str(c.get("bdd_nodes", "-")), str(s.get("steps", "-")),
                       "-" if md is None else f"{md:g}"])
@@ -87,6 +70,9 @@ def _table(rows: list[dict]) -> str:
 def _hint(problem: Problem) -> str:
     """Why a task may be unrealisable, when the cause is easy to see: a region the task
     must visit that contains no whole cell (its inner approximation is empty)."""
+    from mas_bdd.abstraction import Approximation, cell_mask
+    from mas_bdd.ltl import Polarity, ap_polarities, parse
+
     for a in problem.agents:
         if a.automaton is not None:
             continue
@@ -100,9 +86,92 @@ def _hint(problem: Problem) -> str:
     return ""
 
 
-def cmd_run(args: argparse.Namespace) -> int:
-    try:
+def _load(args: argparse.Namespace) -> Problem:
+    """The spec of ``args`` with its --gamma and --eta; its warnings (specs that do less
+    than they seem to ask) on standard error.  Raises SpecError."""
+    from mas_bdd.io import load_spec
+
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
         problem = load_spec(args.spec, gamma=args.gamma, eta=args.eta)
+    for w in seen:
+        print(f"mas-bdd: warning: {w.message}", file=sys.stderr)
+    return problem
+
+
+def _out_folder(args: argparse.Namespace, problem: Problem) -> Path:
+    """--out, or results/<name>/ (the spec's name is one plain folder name, so the
+    folder stays in results/), checked to be a writable folder before any work."""
+    from mas_bdd.files import check_writable
+
+    out = Path(args.out) if args.out else Path("results") / problem.name
+    if out.exists() and not out.is_dir():
+        raise _OutputError(f"--out {out}: exists and is not a folder")
+    try:
+        check_writable(out)
+    except OSError as e:
+        raise _OutputError(f"--out {out}: cannot write there: {e.strerror or e}") from None
+    return out
+
+
+class _OutputError(Exception):
+    """An output folder that cannot be used; the message names it."""
+
+
+def _check_animate(args: argparse.Namespace) -> None:
+    from mas_bdd.sim.figures import animation_available
+
+    if args.animate and not animation_available():
+        raise _OutputError("--animate needs matplotlib and Pillow: pip install "
+                           "'mas_bdd[plot]'")
+
+
+def _outputs(problem: Problem, sim: Simulation, avoided: dict[str, set[str]], out: Path,
+             suffix: str, animate: bool) -> list[Path]:
+    """The files of one simulation: trajectories.csv and, with matplotlib, the
+    trajectory and distance plots and (``animate``) the GIF; their paths."""
+    from mas_bdd.sim import plots
+    from mas_bdd.sim.trajectories import write_trajectories
+
+    written = [out / f"trajectories{suffix}.csv"]
+    write_trajectories(problem, sim, written[0])
+    if plots.available():
+        written.append(out / f"trajectories{suffix}.png")
+        plots.plot_trajectories(problem, sim, written[-1], avoided)
+        if problem.barriers:
+            written.append(out / f"distances{suffix}.png")
+            plots.plot_distances(problem, sim, written[-1])
+    if animate:
+        from mas_bdd.sim.animation import animate as write_gif
+
+        written.append(out / f"trajectories{suffix}.gif")
+        write_gif(problem, sim, written[-1], avoided)
+    return written
+
+
+def _report(rows: list[dict], out: Path, written: list[Path]) -> None:
+    """Write summary.json, then print the table, each simulation's line and the files."""
+    from mas_bdd.io import write_json
+
+    summary = out / "summary.json"
+    write_json(summary, rows[0] if len(rows) == 1 else rows)
+    print(_table(rows))
+    for r in rows:
+        if r["simulation"]:
+            s = r["simulation"]
+            print(_sim_line(r["method"], s["reached"], s["obstacle_hits"], s["visits"]))
+    names = [p.name for p in (summary, *written)]
+    print(f"wrote {summary}" + (f" ({', '.join(names[1:])} beside it)" if written else ""))
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from mas_bdd.io import ControllerFileError, SpecError, save_controller, spec_error, summary
+    from mas_bdd.mas import Method, ProblemError, synthesize
+    from mas_bdd.progress import ProgressBar
+    from mas_bdd.sim import simulate
+
+    try:
+        problem = _load(args)
     except SpecError as e:
         return _fail(str(e), 2)
     methods = [Method.PROPOSED, Method.MONOLITHIC] if args.method == "both" else [
@@ -110,27 +179,28 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.save_controller and len(methods) > 1:
         return _fail("--save-controller saves one controller; choose --method proposed or "
                      "monolithic", 2)
-    out = Path(args.out) if args.out else Path("results") / problem.name
-    if out.exists() and not out.is_dir():
-        return _fail(f"--out {out}: exists and is not a folder", 2)
-    rows, status = [], 0
+    try:
+        out = _out_folder(args, problem)
+        _check_animate(args)
+    except _OutputError as e:
+        return _fail(str(e), 2)
+    rows, written, status = [], [], 0
     try:
         for method in methods:
-            try:
-                with ProgressBar(f"{problem.name} {method.value}", args.quiet) as bar:
-                    result = synthesize(problem, method, ControllerKind(args.local),
-                                        layout=args.layout, progress=bar.report,
-                                        max_memory=args.memory, workers=args.workers,
-                                        reordering=args.reorder)
-            except ProblemError as e:
-                return _fail(str(spec_error(args.spec, problem, e)), 2)
-            if args.save_controller and result.realizable:
+            with ProgressBar(f"{problem.name} {method.value}", args.quiet) as bar:
                 try:
-                    save_controller(result, args.save_controller, args.spec)
-                except ControllerFileError as e:
-                    return _fail(str(e), 2)
-            sim = (simulate(result, seed=args.seed, horizon=args.horizon)
-                   if result.realizable else None)
+                    result = synthesize(problem, method, args.local, layout=args.layout,
+                                        progress=bar.report, max_memory=args.memory,
+                                        workers=args.workers, reordering=args.reorder)
+                except ProblemError as e:
+                    return _fail(str(spec_error(args.spec, problem, e)), 2)
+                if args.save_controller and result.realizable:
+                    try:
+                        save_controller(result, args.save_controller, args.spec)
+                    except ControllerFileError as e:
+                        return _fail(str(e), 2)
+                sim = (simulate(result, seed=args.seed, horizon=args.horizon,
+                                progress=bar.report) if result.realizable else None)
             rows.append(summary(result, sim, args.spec))
             if result.out_of_memory:
                 status = 3
@@ -140,24 +210,14 @@ def cmd_run(args: argparse.Namespace) -> int:
                 status = 1
                 _fail(f"{args.spec}: {method.value} method: unrealisable — the domain became "
                       f"empty at step '{result.failed_step}': {result.message}{_hint(problem)}", 1)
-            elif plots.available():
+            else:
                 suffix = "" if len(methods) == 1 else f"-{method.value}"
-                out.mkdir(parents=True, exist_ok=True)
-                avoided = set().union(*result.avoided.values())
-                plots.plot_trajectories(problem, sim, out / f"trajectories{suffix}.png", avoided)
-                if problem.barriers:
-                    plots.plot_distances(problem, sim, out / f"distances{suffix}.png")
+                written += _outputs(problem, sim, result.avoided, out, suffix, args.animate)
             del result, sim
-        write_json(out / "summary.json", rows[0] if len(rows) == 1 else rows)
+        _report(rows, out, written)
     except OSError as e:
         where = e.filename or out
         return _fail(f"--out {out}: cannot write {where}: {e.strerror or e}", 2)
-    print(_table(rows))
-    for r in rows:
-        if r["simulation"]:
-            s = r["simulation"]
-            print(_sim_line(r["method"], s["reached"], s["obstacle_hits"], s["visits"]))
-    print(f"wrote {out / 'summary.json'}")
     if args.save_controller and status == 0:
         print(f"wrote {args.save_controller}")
     return status
@@ -169,32 +229,53 @@ def _sim_line(method: str, reached: dict, hits: int, visits: dict) -> str:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
+    """A saved controller's closed loop on its spec: the table, line, plots and
+    summary.json of ``run``, without synthesis."""
+    from mas_bdd.io import ControllerFileError, SpecError, load_controller, simulation_summary
+    from mas_bdd.progress import ProgressBar
+    from mas_bdd.sim import SimulationError
+    from mas_bdd.sim.closed_loop import simulate_refined
+
     try:
-        problem = load_spec(args.spec, eta=args.eta)
+        problem = _load(args)
         loaded = load_controller(args.controller, problem, args.spec)
     except (SpecError, ControllerFileError) as e:
         return _fail(str(e), 2)
     try:
-        sim = simulate_refined(problem, loaded.refined, loaded.avoided, seed=args.seed,
-                               horizon=args.horizon)
+        out = _out_folder(args, problem)
+        _check_animate(args)
+    except _OutputError as e:
+        return _fail(str(e), 2)
+    try:
+        with ProgressBar(f"{problem.name} {loaded.method}", args.quiet) as bar:
+            sim = simulate_refined(problem, loaded.refined, loaded.avoided, seed=args.seed,
+                                   horizon=args.horizon, progress=bar.report)
     except SimulationError as e:
         return _fail(f"{args.controller}: {e}", 2)
-    print(_sim_line(loaded.method, sim.reached, sim.obstacle_hits, sim.visits))
+    row = simulation_summary(problem, loaded.method, loaded.refined.controller, sim,
+                             args.spec, args.controller)
+    try:
+        written = _outputs(problem, sim, loaded.avoided, out, "", args.animate)
+        _report([row], out, written)
+    except OSError as e:
+        return _fail(f"--out {out}: cannot write {e.filename or out}: {e.strerror or e}", 2)
     return 0
 
 
-WRITERS = {"hoa": to_hoa, "dot": to_dot, "json": to_json, "svg": to_svg}
-STREAM_FORMATS = ("hoa", "dot")
-"""Formats that hold several automata one after another (the -F output)."""
-STATS_HEADER = ("formula", "states", "acc_sets", "acceptance", "seconds")
+def _writer(fmt: str) -> Callable[[Automaton], str]:
+    from mas_bdd.automata import to_dot, to_hoa, to_json, to_svg
+
+    return {"hoa": to_hoa, "dot": to_dot, "json": to_json, "svg": to_svg}[fmt]
 
 
 def _emit(text: str, out: str | None) -> int:
+    from mas_bdd.files import write_text
+
     if out is None:
         sys.stdout.write(text if not text or text.endswith("\n") else text + "\n")
         return 0
     try:
-        Path(out).write_text(text)
+        write_text(out, text)
     except OSError as e:
         return _fail(f"cannot write {out}: {e.strerror}", 2)
     return 0
@@ -219,6 +300,8 @@ def _formula_lines(path: str) -> list[tuple[str, str]]:
 
 
 def _parse_line(where: str, text: str) -> Formula:
+    from mas_bdd.ltl import LTLSyntaxError, parse
+
     try:
         return parse(text)
     except LTLSyntaxError as e:
@@ -229,6 +312,10 @@ def _parse_line(where: str, text: str) -> Formula:
 
 def _timed(f: Formula, backend: str) -> tuple[Formula, Automaton, float]:
     """f, its automaton, and the seconds the translation took."""
+    import time
+
+    from mas_bdd.translate import translate
+
     start = time.perf_counter()
     aut = translate(f, backend=backend)
     return f, aut, time.perf_counter() - start
@@ -236,6 +323,8 @@ def _timed(f: Formula, backend: str) -> tuple[Formula, Automaton, float]:
 
 def _translate_lines(lines: list[tuple[str, str]], backend: str
                      ) -> list[tuple[Formula, Automaton, float]]:
+    from mas_bdd.translate import TranslationError
+
     done = []
     for where, text in lines:
         f = _parse_line(where, text)
@@ -247,6 +336,9 @@ def _translate_lines(lines: list[tuple[str, str]], backend: str
 
 
 def _stats(done: list[tuple[Formula, Automaton, float]]) -> str:
+    import csv
+    import io
+
     out = io.StringIO()
     rows = csv.writer(out, lineterminator="\n")
     rows.writerow(STATS_HEADER)
@@ -257,12 +349,16 @@ def _stats(done: list[tuple[Formula, Automaton, float]]) -> str:
 
 
 def cmd_translate(args: argparse.Namespace) -> int:
+    from mas_bdd.automata import GraphvizNotFound, to_dot, write_hoa_stream
+    from mas_bdd.ltl import LTLSyntaxError, parse
+    from mas_bdd.translate import TranslationError
+
     fmt = args.format or "hoa"
     if args.file is None:  # one formula: errors as for a task in a spec file
         try:
             done = [_timed(parse(args.formula), args.backend)]
-            text = _stats(done) if args.stats else WRITERS[fmt](done[0][1])
-        except (*INPUT_ERRORS, GraphvizNotFound) as e:
+            text = _stats(done) if args.stats else _writer(fmt)(done[0][1])
+        except (LTLSyntaxError, TranslationError, GraphvizNotFound) as e:
             return _fail(str(e), 2)
         return _emit(text, args.output)
     if not args.stats and fmt not in STREAM_FORMATS:
@@ -283,9 +379,11 @@ def cmd_translate(args: argparse.Namespace) -> int:
 
 
 def cmd_automaton(args: argparse.Namespace) -> int:
+    from mas_bdd.automata import GraphvizNotFound, HOAError, from_hoa
+
     try:
-        aut = from_hoa(Path(args.file).read_text())
-        text = WRITERS[args.format](aut)
+        aut = from_hoa(Path(args.file).read_text(), one_start=True)
+        text = _writer(args.format)(aut)
     except OSError as e:
         return _fail(f"{args.file}: {e.strerror}", 2)
     except (HOAError, GraphvizNotFound) as e:
@@ -294,7 +392,8 @@ def cmd_automaton(args: argparse.Namespace) -> int:
 
 
 class _Parser(argparse.ArgumentParser):
-    """Usage errors as one paragraph (exit status 2), like every other input error."""
+    """Usage errors as one paragraph (exit status 2), like every other input error,
+    pointing to the help of the (sub)command they concern."""
 
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: {message} (see `{self.prog} --help`)\n")
@@ -325,7 +424,11 @@ def _eta(text: str) -> float:
     return _positive_number(text, "a number", "the cell width")
 
 
-def _eta_option(p: argparse.ArgumentParser) -> None:
+def _spec_options(p: argparse.ArgumentParser) -> None:
+    """SPEC, --gamma and --eta, which ``run`` and ``simulate`` share."""
+    p.add_argument("spec", metavar="SPEC", help="the spec file (TOML; see the README)")
+    p.add_argument("--gamma", type=_gamma, default=None,
+                   help="override the spec's barrier.gamma (in (0, 1))")
     p.add_argument("--eta", type=_eta, default=None,
                    help="cell width of every grid dimension of every agent, instead of the "
                    "spec's eta ((upper - lower) / E must be a whole number)")
@@ -357,47 +460,60 @@ def _positive(text: str) -> int:
 
 
 def _simulation_options(p: argparse.ArgumentParser) -> None:
-    """--seed and --horizon, which ``run`` and ``simulate`` share."""
+    """The simulation and output options, which ``run`` and ``simulate`` share."""
     p.add_argument("--seed", type=_count, default=0,
                    help="seed of the simulation's input choice")
     p.add_argument("--horizon", type=_count, default=None,
                    help="simulate exactly this many steps (default: until every task's "
                    "automaton has accepted, plus 5)")
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help="output folder (default results/<name>/): summary.json, "
+                   "trajectories.csv and, with matplotlib, trajectories.png and "
+                   "distances.png")
+    p.add_argument("--animate", action="store_true",
+                   help="also write trajectories.gif, the closed loop as it moves "
+                   "(matplotlib and Pillow)")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress display on standard error")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="mas-bdd", description=__doc__.splitlines()[0])
-    sub = p.add_subparsers(dest="command", required=True)
-    run = sub.add_parser("run", help="synthesise, simulate and report on a spec file")
-    run.add_argument("spec")
-    run.add_argument("--method", choices=["proposed", "monolithic", "both"], default="proposed")
-    run.add_argument("--gamma", type=_gamma, default=None,
-                     help="override the spec's barrier.gamma (in (0, 1))")
-    run.add_argument("--local", choices=[k.value for k in ControllerKind], default="permissive",
-                     help="kind of local controller in step 1")
-    _eta_option(run)
-    run.add_argument("--layout", choices=[k.value for k in Layout], default="agents",
+    p = _Parser(prog="mas-bdd", description=DESCRIPTION, epilog=EPILOG)
+    p.add_argument("--version", action="version", version=f"mas-bdd {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    run = sub.add_parser("run", help="synthesise, simulate and report on a spec file",
+                         description="Synthesise controllers for a spec file, simulate the "
+                         "closed loop, print times and sizes, and write the results.",
+                         epilog=EPILOG)
+    _spec_options(run)
+    run.add_argument("--method", choices=METHODS, default="proposed",
+                     help="the paper's three-step method (default), the monolithic "
+                     "baseline, or both one after the other")
+    run.add_argument("--local", choices=LOCALS, default="permissive",
+                     help="kind of local controller in step 1 (default permissive)")
+    run.add_argument("--layout", choices=LAYOUTS, default="agents",
                      help="BDD variable order: one block per agent (default), or all agents' "
                      "positions interleaved bit by bit (small distance comparators)")
     run.add_argument("--reorder", action="store_true",
                      help="let CUDD reorder the BDD variables dynamically (sifting)")
-    run.add_argument("--out", default=None, help="output folder (default results/<name>/)")
     _simulation_options(run)
     run.add_argument("--save-controller", metavar="FILE", default=None,
                      help="save the synthesised controller to FILE (for `simulate`)")
-    run.add_argument("--quiet", action="store_true",
-                     help="no progress display on standard error")
     run.add_argument("--memory", type=_gib, default=None, metavar="GB",
-                     help="cap the BDD manager at GB GiB: a run that reaches it stops with "
-                     "'out of memory at step ...' and exit status 3")
+                     help="cap this process's memory at GB GiB (the BDDs and the "
+                     "abstraction's arrays): a run that reaches it stops with 'out of memory "
+                     "at step ...' and exit status 3")
     run.add_argument("--workers", type=_positive, default=1, metavar="K",
                      help="solve the proposed method's local games (step 1) in up to K "
                      "processes (default 1: in this process)")
     run.set_defaults(func=cmd_run)
     si = sub.add_parser("simulate", help="simulate a saved controller on its spec file, "
-                        "without synthesis")
-    si.add_argument("spec")
-    _eta_option(si)
+                        "without synthesis",
+                        description="Load a controller file written by `run "
+                        "--save-controller`, check that it was made for SPEC (with the "
+                        "--eta and --gamma of that run), and simulate the closed loop: the "
+                        "same table, plots and summary.json as `run`.", epilog=EPILOG)
+    _spec_options(si)
     si.add_argument("--controller", metavar="FILE", required=True,
                     help="a controller file written by `run --save-controller`")
     _simulation_options(si)
@@ -409,14 +525,14 @@ def build_parser() -> argparse.ArgumentParser:
         "in one HOA stream (each named by its formula; blank lines and lines starting with "
         "'#' are skipped), or one DOT graph after another with --format dot.")
     what = tr.add_mutually_exclusive_group(required=True)
-    what.add_argument("formula", nargs="?", help="the formula")
+    what.add_argument("formula", nargs="?", help="the formula, e.g. 'F t1 & G !obs'")
     what.add_argument("-F", "--file", metavar="FILE",
                       help="translate each formula of FILE, one per line ('-': stdin)")
-    tr.add_argument("--backend", choices=list(BACKENDS), default="native",
+    tr.add_argument("--backend", choices=BACKENDS, default="native",
                     help="native, spot (Spot's Python bindings), or auto (spot when it "
                     "imports, else native)")
     out = tr.add_mutually_exclusive_group()
-    out.add_argument("--format", choices=sorted(WRITERS), default=None,
+    out.add_argument("--format", choices=FORMATS, default=None,
                      help="output format (default hoa; with -F only hoa or dot)")
     out.add_argument("--stats", action="store_true",
                      help="instead of automata, print CSV: the header "
@@ -427,9 +543,13 @@ def build_parser() -> argparse.ArgumentParser:
     tr.set_defaults(func=cmd_translate)
     add_gen_parser(sub)
     add_bench_parser(sub)
-    au = sub.add_parser("automaton", help="convert an automaton read from a HOA file")
-    au.add_argument("file")
-    au.add_argument("--format", choices=sorted(WRITERS), default="dot")
+    au = sub.add_parser("automaton", help="convert an automaton read from a HOA file",
+                        description="Read an automaton in HOA v1 (e.g. from Spot, Owl or "
+                        "ltl2dpa; one initial state) and write it in another format.")
+    au.add_argument("file", metavar="FILE", help="the HOA file")
+    au.add_argument("--format", choices=FORMATS, default="dot",
+                    help="output format (default dot, for drawing; `translate` defaults to "
+                    "hoa)")
     au.add_argument("-o", "--output", default=None, help="write to this file")
     au.set_defaults(func=cmd_automaton)
     return p
@@ -444,18 +564,30 @@ def _collect_cycles() -> None:
     referenced upon shutdown" to stderr.  Holding the managers across one collection
     frees the nodes first; the managers then go cleanly when ``managers`` is dropped.
     """
-    try:
-        from dd.cudd import BDD
-    except ImportError:  # pragma: no cover - no CUDD, nothing to protect
+    if "dd.cudd" not in sys.modules:  # no manager was ever made
         return
+    import gc
+
+    from dd.cudd import BDD
+
     managers = [o for o in gc.get_objects() if isinstance(o, BDD)]
     gc.collect()
     del managers
 
 
+def _parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> Any:
+    """The arguments; an option the chosen subcommand does not know is that
+    subcommand's usage error (argparse leaves it to the top level)."""
+    args, extra = parser.parse_known_args(argv)
+    if extra:
+        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+        sub.choices[args.command].error(f"unrecognized arguments: {' '.join(extra)}")
+    return args
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     try:
-        args = build_parser().parse_args(argv)
+        args = _parse(build_parser(), argv)
     except SystemExit as e:  # usage errors and --help: argparse has printed its message
         return e.code if isinstance(e.code, int) else 2
     try:

@@ -8,6 +8,7 @@ the last step of a run that ran out of time or memory).
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -49,24 +50,31 @@ class Reporter:
 
 class ProgressBar:
     """A one-line tqdm display of the events on standard error (a context manager);
-    off with ``quiet`` and when standard error is not a terminal."""
+    off with ``quiet`` and when standard error is not a terminal (tqdm is then not even
+    imported)."""
 
     def __init__(self, label: str, quiet: bool = False) -> None:
+        self.label = label
+        self.bar = None
+        if quiet or not sys.stderr.isatty():
+            return
         from tqdm import tqdm
 
-        self.label = label
         self.bar = tqdm(desc=label, bar_format="{desc} [{elapsed}]", leave=False,
-                        disable=True if quiet else None, mininterval=0.2)
+                        mininterval=0.2)
 
     @property
     def report(self) -> Report | None:
         """This display as a callback, or None when it is off (so the library does not
         measure BDD sizes for nobody)."""
-        return None if self.bar.disable else self
+        return None if self.bar is None else self
 
     def __call__(self, e: ProgressEvent) -> None:
+        if self.bar is None:
+            return
         who = f" {e.agent}" if e.agent else ""
-        what = f" {e.phase} {e.iteration}: {e.nodes:,} nodes" if e.iteration else ""
+        size = f": {e.nodes:,} nodes" if e.nodes else ""
+        what = f" {e.phase} {e.iteration}{size}" if e.iteration else ""
         self.bar.set_description_str(f"{self.label}: {e.step}{who}{what}", refresh=False)
         self.bar.update(0)
 
@@ -74,4 +82,5 @@ class ProgressBar:
         return self
 
     def __exit__(self, *exc: object) -> None:
-        self.bar.close()
+        if self.bar is not None:
+            self.bar.close()

@@ -1,28 +1,16 @@
-"""Spec files in, result files and controller files out (and controller files back in)."""
+"""Spec files in, result files and controller files out (and controller files back in).
 
-from mas_bdd.io.controller_file import (
-    ControllerFileError,
-    LoadedController,
-    load_controller,
-    save_controller,
-)
-from mas_bdd.io.families import FAMILIES, FamilyError, family_text, ring_swap, write_family
-from mas_bdd.io.results import summary, write_json
-from mas_bdd.io.spec import SpecError, load_spec, spec_error
+Names are imported from their modules on first use (``mas_bdd.io.families`` alone, for
+``mas-bdd gen``, does not load the synthesis layers).
+"""
 
-__all__ = [
-    "FAMILIES",
-    "ControllerFileError",
-    "FamilyError",
-    "LoadedController",
-    "SpecError",
-    "family_text",
-    "load_controller",
-    "load_spec",
-    "ring_swap",
-    "save_controller",
-    "spec_error",
-    "summary",
-    "write_family",
-    "write_json",
-]
+from mas_bdd._lazy import lazy_exports
+
+__all__, __getattr__, __dir__ = lazy_exports(__name__, globals(), {
+    "mas_bdd.io.controller_file": ("ControllerFileError", "LoadedController",
+                                   "load_controller", "save_controller"),
+    "mas_bdd.io.families": ("FAMILIES", "FamilyError", "family_text", "ring_swap",
+                            "write_family"),
+    "mas_bdd.io.results": ("simulation_summary", "summary", "write_json"),
+    "mas_bdd.io.spec": ("SpecError", "load_spec", "spec_error"),
+})

@@ -17,6 +17,7 @@ import numpy as np
 from mas_bdd.abstraction.grid import wrapped_gap
 from mas_bdd.mas import Problem, Result
 from mas_bdd.mas.problem import PairBarrier
+from mas_bdd.progress import ProgressEvent, Report
 from mas_bdd.sim.refined import OutsideGrid, RefinedController
 from mas_bdd.synthesis.product import good_states
 
@@ -78,26 +79,46 @@ MAX_STEPS = 1000  # SCOTS's maze takes about 250 steps; a run stops soon after a
 
 
 def simulate(result: Result, seed: int = 0, max_steps: int = MAX_STEPS, extra_steps: int = 5,
-             initial: list[np.ndarray] | None = None, horizon: int | None = None
-             ) -> Simulation:
+             initial: list[np.ndarray] | None = None, horizon: int | None = None,
+             progress: Report | None = None) -> Simulation:
     """Run the closed loop from the spec's initial states (or ``initial``) until every
     agent's automaton has visited an accepting state, then ``extra_steps`` more; with
-    ``horizon``, for exactly that many steps (e.g. to count the visits of a patrol)."""
+    ``horizon``, for exactly that many steps (e.g. to count the visits of a patrol).
+    ``progress`` receives a :class:`~mas_bdd.progress.ProgressEvent` per step."""
+    if not isinstance(result, Result):
+        raise TypeError(f"simulate() takes the Result of synthesize(problem, ...), got "
+                        f"{_kind(result)}; run synthesize first")
     if result.controller is None:
         raise ValueError("cannot simulate an unrealisable result")
     return simulate_refined(result.problem, RefinedController.of(result), result.avoided,
-                            seed, max_steps, extra_steps, initial, horizon)
+                            seed, max_steps, extra_steps, initial, horizon, progress)
+
+
+def _kind(value: object) -> str:
+    if isinstance(value, Problem):
+        return "a Problem"
+    return f"{type(value).__name__} {value!r}"[:80]
+
+
+def _whole(value: object, name: str) -> int:
+    """A non-negative whole number, or a ValueError naming the parameter."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
+        raise ValueError(f"{name} must be a non-negative whole number, got {value!r}")
+    return int(value)
 
 
 def simulate_refined(problem: Problem, controller: RefinedController,
                      avoided: dict[str, set[str]], seed: int = 0, max_steps: int = MAX_STEPS,
                      extra_steps: int = 5, initial: list[np.ndarray] | None = None,
-                     horizon: int | None = None) -> Simulation:
+                     horizon: int | None = None, progress: Report | None = None
+                     ) -> Simulation:
     """:func:`simulate` with a refined controller of ``problem`` given apart (e.g. one
     loaded from a controller file); ``avoided`` names the regions each agent's task
     avoids (counted as obstacle hits)."""
+    seed = _whole(seed, "seed")
+    max_steps, extra_steps = _whole(max_steps, "max_steps"), _whole(extra_steps, "extra_steps")
     if horizon is not None:
-        max_steps, extra_steps = horizon, horizon
+        max_steps = extra_steps = _whole(horizon, "horizon")
     rng = np.random.default_rng(seed)
     agents = problem.agents
     x = [np.asarray(a.initial if initial is None else initial[i], dtype=float)
@@ -119,6 +140,8 @@ def simulate_refined(problem: Problem, controller: RefinedController,
             countdown -= 1
         if k == max_steps:
             break
+        if progress is not None:
+            progress(ProgressEvent("simulate", phase="step", iteration=k + 1))
         allowed = _at(k, controller.act, x, q, m)
         if not allowed:
             raise SimulationError(f"the controller offers no input at step {k}")

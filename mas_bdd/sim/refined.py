@@ -130,6 +130,21 @@ class RefinedController:
             m = self.memory.initial
         return self.controller.allowed_inputs(self.symbolic(x, q, m))
 
+    def inputs(self, choice: Sequence[int]) -> list[np.ndarray]:
+        """The input vector of each agent for one joint input of :meth:`act` (a tuple of
+        input indices, one per agent)."""
+        if len(choice) != len(self.agents):
+            raise ValueError(f"a joint input has one index per agent ({len(self.agents)}), "
+                             f"got {len(choice)}")
+        out = []
+        for a, k in zip(self.agents, choice, strict=True):
+            if isinstance(k, bool) or not isinstance(k, int | np.integer) or not (
+                    0 <= k < len(a.inputs)):
+                raise ValueError(f"agent {a.name!r} has inputs 0..{len(a.inputs) - 1}, got "
+                                 f"{k!r}")
+            out.append(np.array(a.inputs[k], dtype=float))
+        return out
+
     def advance(self, x: Sequence[np.ndarray], q: Sequence[int], m: int | None,
                 x_next: Sequence[np.ndarray]) -> Joint:
         """The memory after moving from ``x`` (with ``q``, ``m``) to ``x_next``."""
