@@ -1,11 +1,11 @@
 """The process's memory cap: what the process holds, and room for arrays below the cap.
 
-``Context(max_memory=M)`` (:mod:`mas_bdd.symbolic`) caps the whole process at ``M`` bytes of resident memory.  The
-BDD manager is capped at what the rest of the process does not already hold (less a
-margin, as CUDD checks its cap only when it takes a new block of nodes); work that builds
-large numpy arrays first asks :func:`reserve` for room: the estimate must fit below the
-cap beside what the process holds, and the manager's cap is lowered while the arrays
-live, so that the two together stay below ``M``.
+``Context(max_memory=M)`` (:mod:`mas_bdd.symbolic`) caps the whole process at ``M``
+bytes of resident memory.  The BDD manager is capped at what the rest of the process does
+not already hold (less a margin, as CUDD checks its cap only when it takes a new block of
+nodes); work that builds large numpy arrays first asks :func:`reserve` for room: the
+estimate must fit below the cap beside what the process holds, and the manager's cap is
+lowered while the arrays live, so that the two together stay below ``M``.
 """
 
 from __future__ import annotations

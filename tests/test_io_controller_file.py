@@ -145,19 +145,35 @@ def run(capsys, *argv: str | Path) -> tuple[int, str, str]:
     return rc, out, err
 
 
+def sim_line(out: str, method: str) -> str:
+    return next(s for s in out.splitlines() if s.startswith(f"{method}: reached"))
+
+
 def test_cli_saves_and_simulates_a_controller(capsys, tmp_path):
+    """``simulate`` prints the table (no times: no synthesis) and the line of ``run``,
+    and writes the same summary.json and files."""
     file = tmp_path / "paper.mbc"
-    rc, out, err = run(capsys, "run", PAPER, "--out", tmp_path / "out", "--seed", 4,
+    rc, out, err = run(capsys, "run", PAPER, "--out", tmp_path / "run", "--seed", 4,
                        "--save-controller", file)
     assert rc == 0, err
-    line = next(s for s in out.splitlines() if s.startswith("proposed: reached"))
     assert out.rstrip().endswith(f"wrote {file}")
-    rc, out, err = run(capsys, "simulate", PAPER, "--controller", file, "--seed", 4)
-    assert (rc, err) == (0, "")
-    assert out == line + "\n"
+    ran = out.splitlines()
     rc, out, err = run(capsys, "simulate", PAPER, "--controller", file, "--seed", 4,
-                       "--horizon", 3)
-    assert rc == 0 and out.startswith("proposed: reached {'a1': False, 'a2': False}")
+                       "--out", tmp_path / "sim")
+    assert (rc, err) == (0, "")
+    assert sim_line(out, "proposed") == sim_line("\n".join(ran), "proposed")
+    head, row = out.splitlines()[:2]
+    assert head == ran[0] and row.split()[-5:] == ran[1].split()[-5:]  # size … min dist
+    assert set(row.split()[1:7]) == {"-"}  # no step was timed
+    summaries = [json.loads((tmp_path / d / "summary.json").read_text()) for d in ("run", "sim")]
+    assert summaries[1]["simulation"] == summaries[0]["simulation"]
+    assert summaries[1]["controller"] == summaries[0]["controller"]
+    assert summaries[1]["times"] is None and summaries[1]["controller_file"] == str(file)
+    written = sorted(p.name for p in (tmp_path / "sim").iterdir())
+    assert written == sorted(p.name for p in (tmp_path / "run").iterdir())
+    rc, out, err = run(capsys, "simulate", PAPER, "--controller", file, "--seed", 4,
+                       "--horizon", 3, "--out", tmp_path / "sim", "--quiet")
+    assert rc == 0 and "proposed: reached {'a1': False, 'a2': False}" in out
 
 
 def test_cli_simulates_a_controller_of_refined_cells(capsys, tmp_path):
@@ -167,13 +183,15 @@ def test_cli_simulates_a_controller_of_refined_cells(capsys, tmp_path):
     rc, out, err = run(capsys, "run", PAPER, "--eta", "0.5", "--quiet", "--out",
                        tmp_path / "out", "--method", "monolithic", "--save-controller", file)
     assert rc == 0, err
-    line = next(s for s in out.splitlines() if s.startswith("monolithic: reached"))
-    rc, out, err = run(capsys, "simulate", PAPER, "--eta", "0.5", "--controller", file)
-    assert (rc, err, out) == (0, "", line + "\n")
+    line = sim_line(out, "monolithic")
+    rc, out, err = run(capsys, "simulate", PAPER, "--eta", "0.5", "--controller", file,
+                       "--out", tmp_path / "sim")
+    assert (rc, err, sim_line(out, "monolithic")) == (0, "", line)
     rc, out, err = run(capsys, "simulate", PAPER, "--controller", file)
     assert (rc, out) == (2, "")
-    assert err.startswith(f"mas-bdd: controller file {file} was made for a different spec "
-                          "(problem.agents[0].grid"), err
+    assert err == (f"mas-bdd: controller file {file} was made for a different spec: it was "
+                   "made with the cell width eta 0.5 for agent 'a1', and this run has 1 (give "
+                   "simulate the --eta of the run that saved it)\n"), err
 
 
 def test_cli_rejects_saving_two_controllers(capsys, tmp_path):
@@ -200,13 +218,15 @@ def test_cli_rejects_a_controller_of_another_spec(capsys, saved, tmp_path):
 
 def test_a_different_problem_is_named_where_it_differs(saved):
     problem = saved.result.problem
-    with pytest.raises(ControllerFileError, match=r"was made for a different spec "
-                       r"\(problem\.gamma differs\)"):
+    with pytest.raises(ControllerFileError, match=r"was made for a different spec: it was "
+                       r"made with gamma 0\.5, and this run has gamma 0\.25 \(give simulate "
+                       r"the --gamma of the run that saved it\)"):
         load_controller(saved.file, problem.with_gamma(0.25))
     moved = dataclasses.replace(problem.agents[1], initial=(1.0, 1.0))
     other = dataclasses.replace(problem, agents=(problem.agents[0], moved))
-    with pytest.raises(ControllerFileError, match=r"\(problem\.agents\[1\]\.initial\[0\] "
-                       r"differs\)"):
+    x, y = problem.agents[1].initial
+    with pytest.raises(ControllerFileError, match=rf"made with the initial state \({x:g}, {y:g}\) "
+                       rf"for agent '{moved.name}', and the spec has \(1, 1\)"):
         load_controller(saved.file, other)
     assert load_controller(saved.file, problem).method == "proposed"
 
@@ -253,13 +273,18 @@ def flip_a_byte(meta, members):
 
 
 @pytest.mark.parametrize(("damage", "words"), [
-    (lambda m, b: b.update({"bdd/f0.dddmp": b"x"}), "BDD f0 does not match its hash"),
-    (flip_a_byte, "BDD f0 does not match its hash"),
-    (swap_bdds, "BDD f0 does not read back as saved"),
-    (lambda m, b: m.pop("variables"), "is corrupt: KeyError('variables')"),
-    (lambda m, b: b.pop("bdd/f2.dddmp"), "is corrupt: KeyError('bdd/f2.dddmp')"),
-    (lambda m, b: m["agents"][0].update(automaton="HOA: v1\n"), "is corrupt"),
-    (lambda m, b: m.update(version=99), "is not a version-1 mas-bdd controller file"),
+    (lambda m, b: b.update({"bdd/f0.dddmp": b"x"}),
+     "is damaged: BDD f0 (bdd/f0.dddmp) does not match its hash"),
+    (flip_a_byte, "is damaged: BDD f0 (bdd/f0.dddmp) does not match its hash"),
+    (swap_bdds, "is damaged: BDD f0 (bdd/f0.dddmp) does not read back as saved"),
+    (lambda m, b: m.pop("variables"),
+     "is damaged: controller.json lacks 'variables' (the variables)"),
+    (lambda m, b: b.pop("bdd/f2.dddmp"), "is damaged: bdd/f2.dddmp is missing"),
+    (lambda m, b: m["agents"][0].update(automaton="HOA: v1\n"),
+     "is damaged: the automaton of agent 0 cannot be read"),
+    (lambda m, b: m["agents"][0].update(x=7), "is damaged: agent 0 cannot be read"),
+    (lambda m, b: m.update(version=99), "is not a version-1 mas-bdd controller file (it "
+     "says version 99)"),
 ])
 def test_a_damaged_file_is_a_clear_error(saved, tmp_path, damage, words):
     file = rewrite(saved.file, tmp_path / "damaged.mbc", damage)
@@ -267,6 +292,7 @@ def test_a_damaged_file_is_a_clear_error(saved, tmp_path, damage, words):
         load_controller(file)
     assert str(e.value).startswith(f"controller file {file} ")
     assert words in str(e.value)
+    assert "Error" not in str(e.value)  # plain words, no exception's repr
 
 
 def test_a_truncated_or_missing_file_is_a_clear_error(capsys, saved, tmp_path):
@@ -274,8 +300,8 @@ def test_a_truncated_or_missing_file_is_a_clear_error(capsys, saved, tmp_path):
     cut.write_bytes(saved.file.read_bytes()[:5000])
     text = tmp_path / "text.mbc"
     text.write_text("not a controller\n")
-    for file, words in ((cut, "is corrupt or not a controller file"),
-                        (text, "is corrupt or not a controller file"),
+    for file, words in ((cut, "is not a controller file, or is damaged: it is not a whole zip"),
+                        (text, "is not a controller file, or is damaged"),
                         (tmp_path / "nothing.mbc", "does not exist")):
         rc, out, err = run(capsys, "simulate", saved.spec, "--controller", file)
         assert (rc, out) == (2, "")

@@ -20,8 +20,8 @@ from typing import Any
 
 from mas_bdd.abstraction.grid import Grid
 from mas_bdd.abstraction.model import CHUNK
-from mas_bdd.symbolic import bits_needed
 from mas_bdd.budget import reserve, resident_bytes
+from mas_bdd.symbolic import bits_needed
 
 PAIR_BASE, PAIR_PER_DIM = 16, 64  # bytes per (input, cell) code of a block
 LABEL_BYTES = 16  # bytes per padded cell of one cell predicate

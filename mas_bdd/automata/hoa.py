@@ -90,10 +90,11 @@ MAX_STATES = 2**20  # every state gets its lists, whether the body defines it or
 class _Reader:
     """Recursive-descent reader over the tokens of an HOA stream."""
 
-    def __init__(self, text: str) -> None:
+    def __init__(self, text: str, one_start: bool = False) -> None:
         self.text = text
         self.tokens = tokenize(text)
         self.i = 0
+        self.one_start = one_start  # a second initial state is an error
 
     # -- token helpers ------------------------------------------------------------------
 
@@ -171,6 +172,9 @@ class _Reader:
             if self.at(Kind.PUNCT, "&"):
                 self.fail(self.peek(), "universal branching (alternating automata) is not "
                           "supported")
+            if self.one_start and h.starts and start.value != h.starts[0].value:
+                self.fail(start, f"a second initial state ({h.starts[0].value} and "
+                          f"{start.value}); a deterministic automaton has one")
             h.starts.append(start)
         elif name == "AP":
             count = self.expect(Kind.INT, "the number of atomic propositions")
@@ -536,9 +540,11 @@ def read_hoa_stream(text: str) -> list[Automaton]:
     return list(_Reader(text).automata())
 
 
-def from_hoa(text: str) -> Automaton:
-    """The one automaton of an HOA text; HOAError if it has none or several."""
-    reader = _Reader(text)
+def from_hoa(text: str, one_start: bool = False) -> Automaton:
+    """The one automaton of an HOA text; HOAError if it has none or several.  With
+    ``one_start`` a second initial state is an HOAError too (instead of a fresh initial
+    state joining them, which a deterministic automaton cannot have)."""
+    reader = _Reader(text, one_start)
     automata = reader.automata()
     first = next(automata, None)
     if first is None:

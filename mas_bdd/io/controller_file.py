@@ -18,13 +18,14 @@ the saved order, reads the BDDs, and gives a :class:`LoadedController` whose
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
 import tempfile
 import zipfile
 import zlib
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -33,6 +34,7 @@ import numpy as np
 
 from mas_bdd.abstraction import Grid, Region
 from mas_bdd.automata import HOAError, from_hoa, to_hoa
+from mas_bdd.files import atomic_path
 from mas_bdd.mas import Problem, Result
 from mas_bdd.sim.refined import RefinedAgent, RefinedController
 from mas_bdd.symbolic import BDDNode, Context, IntVar
@@ -61,6 +63,10 @@ class LoadedController:
             m: int | None = None) -> list[tuple[int, ...]]:
         """The allowed input index tuples (see :meth:`RefinedController.act`)."""
         return self.refined.act(x, q, m)
+
+    def inputs(self, choice: Sequence[int]) -> list[np.ndarray]:
+        """The input vectors of one tuple of :meth:`act` (one array per agent)."""
+        return self.refined.inputs(choice)
 
 
 def _problem_record(problem: Problem) -> dict[str, Any]:
@@ -185,17 +191,13 @@ def _spec_hash(spec_path: str | Path) -> str:
 
 
 def _write_zip(path: Path, meta: str, files: dict[str, bytes]) -> None:
-    """The archive, written next to ``path`` and moved over it (no half-written file)."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    """The archive, written atomically (:mod:`mas_bdd.files`: no half-written file)."""
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
+        with atomic_path(path) as tmp, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr(META, meta)
             for key, data in files.items():
                 z.writestr(f"bdd/{key}.dddmp", data)
-        os.replace(tmp, path)
     except OSError as e:
-        tmp.unlink(missing_ok=True)
         raise ControllerFileError(f"cannot write controller file {path}: "
                                   f"{e.strerror or e}") from None
 
@@ -208,43 +210,81 @@ def load_controller(path: str | Path, problem: Problem | None = None,
     (dynamics aside).  Any failure is a :class:`ControllerFileError`."""
     path = Path(path)
     meta, members = _read_zip(path)
-    if meta.get("format") != FORMAT or meta.get("version") != VERSION:
+    if meta.get("format") != FORMAT:
+        raise ControllerFileError(f"controller file {path} is not a mas-bdd controller file "
+                                  "(its controller.json names no such format)")
+    if meta.get("version") != VERSION:
         raise ControllerFileError(f"controller file {path} is not a version-{VERSION} "
-                                  "mas-bdd controller file")
-    if spec_path is not None:
-        _check_hash(path, meta, spec_path)
-    if problem is not None:
-        _check_problem(path, meta, problem)
+                                  f"mas-bdd controller file (it says version "
+                                  f"{meta.get('version')!r}): save it again with this "
+                                  "mas-bdd")
+    try:
+        if spec_path is not None:
+            _check_hash(path, meta, spec_path)
+        if problem is not None:
+            _check_problem(path, meta, problem)
+    except _Damaged as e:
+        raise ControllerFileError(f"controller file {path} is damaged: {e}") from None
     try:
         ctx = Context(backend="cudd")
-    except RuntimeError as e:
+    except RuntimeError:
         raise ControllerFileError(f"cannot read controller file {path}: its BDDs are in "
-                                  f"CUDD's DDDMP format: {e}") from None
+                                  "CUDD's DDDMP format, and dd.cudd cannot be loaded here "
+                                  "(install dd with CUDD)") from None
     try:
         return _build(ctx, meta, members)
-    except ControllerFileError as e:
-        raise ControllerFileError(f"controller file {path} is corrupt: {e}") from None
-    except (KeyError, TypeError, ValueError, IndexError, AttributeError, RuntimeError,
-            HOAError) as e:
-        raise ControllerFileError(f"controller file {path} is corrupt: {e!r}") from e
+    except _Damaged as e:
+        raise ControllerFileError(f"controller file {path} is damaged: {e}") from None
+
+
+class _Damaged(Exception):
+    """A part of a controller file that does not read back; the message says which."""
+
+
+@contextlib.contextmanager
+def _reading(what: str) -> Iterator[None]:
+    """Failures while reading ``what`` as a :class:`_Damaged` in plain words: a missing
+    member or field by its name, anything else as ``what`` that cannot be read."""
+    try:
+        yield
+    except _Damaged:
+        raise
+    except KeyError as e:
+        key = e.args[0] if e.args else "?"
+        missing = (f"{key} is missing" if isinstance(key, str) and key.startswith("bdd/")
+                   else f"{META} lacks {key!r} ({what})")
+        raise _Damaged(missing) from None
+    except (TypeError, ValueError, IndexError, AttributeError, RuntimeError, HOAError):
+        raise _Damaged(f"{what} cannot be read (the file was edited or cut short?)") from None
 
 
 def _read_zip(path: Path) -> tuple[dict[str, Any], dict[str, bytes]]:
+    def fail(why: str) -> ControllerFileError:
+        return ControllerFileError(f"controller file {path} {why}")
+
     try:
         with zipfile.ZipFile(path) as z:
             members = {name: z.read(name) for name in z.namelist()}
-        meta = json.loads(members.pop(META).decode("utf-8"))
     except FileNotFoundError:
-        raise ControllerFileError(f"controller file {path} does not exist") from None
+        raise fail("does not exist") from None
+    except IsADirectoryError:
+        raise fail("is a folder, not a file") from None
     except OSError as e:
         raise ControllerFileError(f"cannot read controller file {path}: "
                                   f"{e.strerror or e}") from None
-    except (zipfile.BadZipFile, zlib.error, EOFError, KeyError, UnicodeDecodeError,
-            ValueError) as e:
-        raise ControllerFileError(f"controller file {path} is corrupt or not a controller "
-                                  f"file: {e}") from None
+    except zipfile.BadZipFile:
+        raise fail("is not a controller file, or is damaged: it is not a whole zip "
+                   "archive") from None
+    except (zlib.error, EOFError, zipfile.LargeZipFile, NotImplementedError):
+        raise fail("is damaged: a member of its zip archive does not decompress") from None
+    if META not in members:
+        raise fail(f"is not a controller file: its zip archive has no {META}")
+    try:
+        meta = json.loads(members.pop(META).decode("utf-8"))
+    except (UnicodeDecodeError, ValueError):
+        raise fail(f"is damaged: its {META} is not valid JSON") from None
     if not isinstance(meta, dict):
-        raise ControllerFileError(f"controller file {path} is corrupt: no metadata table")
+        raise fail(f"is damaged: its {META} holds no table")
     return meta, members
 
 
@@ -261,57 +301,124 @@ def _check_hash(path: Path, meta: dict[str, Any], spec_path: str | Path) -> None
 
 
 def _check_problem(path: Path, meta: dict[str, Any], problem: Problem) -> None:
-    where = _difference(meta.get("problem"), _problem_record(problem), "problem")
+    saved, now = meta.get("problem"), _problem_record(problem)
+    where = _difference(saved, now, ())
     if where is not None:
-        raise ControllerFileError(f"controller file {path} was made for a different spec "
-                                  f"({where} differs)")
+        with _reading("the problem it records"):
+            why = _mismatch(where, saved, now)
+        raise ControllerFileError(f"controller file {path} was made for a different spec: "
+                                  f"{why}")
 
 
-def _difference(saved: Any, now: Any, where: str) -> str | None:
-    """The first place where two JSON values differ, or None."""
+def _difference(saved: Any, now: Any, where: tuple[str | int, ...]
+                ) -> tuple[str | int, ...] | None:
+    """The path (keys and indices) to the first place where two JSON values differ, or
+    None."""
     if isinstance(saved, dict) and isinstance(now, dict):
         for k in sorted(set(saved) | set(now)):
-            found = _difference(saved.get(k), now.get(k), f"{where}.{k}")
+            found = _difference(saved.get(k), now.get(k), (*where, k))
             if found is not None:
                 return found
         return None
     if isinstance(saved, list) and isinstance(now, list) and len(saved) == len(now):
         for k, (a, b) in enumerate(zip(saved, now, strict=True)):
-            found = _difference(a, b, f"{where}[{k}]")
+            found = _difference(a, b, (*where, k))
             if found is not None:
                 return found
         return None
     return None if saved == now else where
 
 
+def _show(value: Any, same: bool = False) -> str:
+    """A recorded value for a message: numbers as %g; with ``same`` one number for a list
+    of equal numbers (a cell width given by --eta)."""
+    if same and isinstance(value, list) and value and all(v == value[0] for v in value):
+        value = value[0]
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, list):
+        return "(" + ", ".join(_show(v) for v in value) + ")"
+    return repr(value)
+
+
+GRID_WORDS = {"eta": "cell width eta", "lower": "first cell centres (lower)",
+              "upper": "last cell centres (upper)", "periodic": "periods"}
+AGENT_WORDS = {"name": "name", "task": "task", "automaton": "automaton",
+               "inputs": "inputs", "regions": "regions", "position_dims": "position_dims",
+               "initial": "initial state"}
+
+
+def _mismatch(where: tuple[str | int, ...], saved: dict[str, Any], now: dict[str, Any]) -> str:
+    """In plain words, what differs at ``where`` between the recorded problem and the
+    spec's (``_problem_record`` of each)."""
+    top = where[0]
+    if top == "gamma":
+        return (f"it was made with gamma {_show(saved['gamma'])}, and this run has gamma "
+                f"{_show(now['gamma'])} (give simulate the --gamma of the run that saved it)")
+    if top == "name":
+        return f"it was made for the spec named {saved['name']!r}, not {now['name']!r}"
+    if top == "barriers":
+        return (f"it was made with the barriers {saved['barriers']} ([agent, agent, d, L]), "
+                f"and the spec has {now['barriers']}")
+    ours, theirs = saved["agents"], now["agents"]
+    if len(where) < 3 or len(ours) != len(theirs):
+        return (f"it was made for the agents {[a['name'] for a in ours]}, and the spec has "
+                f"{[a['name'] for a in theirs]}")
+    k, field = where[1], where[2]
+    was, has = ours[k], theirs[k]
+    who = f"agent {has['name']!r}"
+    if field == "grid":
+        part = where[3]
+        words = GRID_WORDS.get(str(part), str(part))
+        hint = " (give simulate the --eta of the run that saved it)" if part == "eta" else ""
+        same = part == "eta"
+        return (f"it was made with the {words} {_show(was['grid'][part], same)} for {who}, "
+                f"and this run has {_show(has['grid'][part], same)}{hint}")
+    words = AGENT_WORDS.get(str(field), str(field))
+    return (f"it was made with the {words} {_show(was[field])} for {who}, and the spec "
+            f"has {_show(has[field])}")
+
+
 def _build(ctx: Context, meta: dict[str, Any], members: dict[str, bytes]) -> LoadedController:
     """The loaded controller on ``ctx`` (fresh): variables, BDDs, automata, regions."""
-    declared = _declare(ctx, meta["variables"], meta["order"])
-    bdds = _load_bdds(ctx, meta["bdds"], members, set(ctx.bdd.vars))
-    state = tuple(declared[n] for n in meta["state"])
-    inputs = tuple(declared[n] for n in meta["inputs"])
-    controller = Controller(ctx, state, inputs, tuple(bdds[k] for k in meta["parts"]))
-    mem = meta["memory"]
-    memory = None if mem is None else Memory(ctx, declared[mem["var"]],
-                                             bdds[mem["transitions"]], int(mem["initial"]))
+    with _reading("the variables"):
+        declared = _declare(ctx, meta["variables"], meta["order"])
+    with _reading("the BDDs"):
+        bdds = _load_bdds(ctx, meta["bdds"], members, set(ctx.bdd.vars))
+    with _reading("the controller's parts"):
+        state = tuple(declared[n] for n in meta["state"])
+        inputs = tuple(declared[n] for n in meta["inputs"])
+        controller = Controller(ctx, state, inputs, tuple(bdds[k] for k in meta["parts"]))
+        mem = meta["memory"]
+        memory = None if mem is None else Memory(ctx, declared[mem["var"]],
+                                                 bdds[mem["transitions"]], int(mem["initial"]))
     agents = []
-    for saved, spec in zip(meta["agents"], meta["problem"]["agents"], strict=True):
-        g = spec["grid"]
-        agents.append(RefinedAgent(
-            name=spec["name"],
-            ctx=ctx,
-            grid=Grid(g["lower"], g["upper"], g["eta"], g["periodic"]),
-            x=tuple(declared[n] for n in saved["x"]),
-            q=declared[saved["q"]],
-            automaton=from_hoa(saved["automaton"]),
-            atoms={ap: (bdds[must], bdds[may]) for ap, (must, may) in saved["atoms"].items()},
-            regions=tuple(Region(n, tuple(lo), tuple(hi), tuple(dims))
-                          for n, lo, hi, dims in spec["regions"]),
-            inputs=np.array(spec["inputs"], dtype=float),
-        ))
-    refined = RefinedController(controller, tuple(agents), memory)
-    avoided = {name: set(s) for name, s in meta["avoided"].items()}
-    return LoadedController(refined, str(meta["method"]), avoided, meta["spec_sha256"])
+    with _reading("the agents"):
+        pairs = list(zip(meta["agents"], meta["problem"]["agents"], strict=True))
+    for k, (saved, spec) in enumerate(pairs):
+        with _reading(f"agent {k}"):
+            g = spec["grid"]
+            automaton = saved["automaton"]
+        with _reading(f"the automaton of agent {k}"):
+            automaton = from_hoa(automaton)
+        with _reading(f"agent {k}"):
+            agents.append(RefinedAgent(
+                name=spec["name"],
+                ctx=ctx,
+                grid=Grid(g["lower"], g["upper"], g["eta"], g["periodic"]),
+                x=tuple(declared[n] for n in saved["x"]),
+                q=declared[saved["q"]],
+                automaton=automaton,
+                atoms={ap: (bdds[must], bdds[may])
+                       for ap, (must, may) in saved["atoms"].items()},
+                regions=tuple(Region(n, tuple(lo), tuple(hi), tuple(dims))
+                              for n, lo, hi, dims in spec["regions"]),
+                inputs=np.array(spec["inputs"], dtype=float),
+            ))
+    with _reading("the method and the avoided regions"):
+        refined = RefinedController(controller, tuple(agents), memory)
+        avoided = {name: set(s) for name, s in meta["avoided"].items()}
+        return LoadedController(refined, str(meta["method"]), avoided, meta["spec_sha256"])
 
 
 def _declare(ctx: Context, variables: list[dict[str, Any]],
@@ -322,11 +429,11 @@ def _declare(ctx: Context, variables: list[dict[str, Any]],
         (var,) = ctx.declare_block([(v["name"], int(v["card"]))], primed=v["post"] is not None)
         post = None if v["post"] is None else list(ctx.post(var).bits)
         if list(var.bits) != v["bits"] or post != v["post"]:
-            raise ControllerFileError(f"variable {v['name']!r} has bits {v['bits']}, which "
-                                      "this version does not declare")
+            raise _Damaged(f"variable {v['name']!r} has bits {v['bits']}, which this "
+                           "version does not declare")
         declared[var.name] = var
     if sorted(order) != sorted(ctx.bdd.vars):
-        raise ControllerFileError("the bit order does not list exactly the variables' bits")
+        raise _Damaged("the bit order does not list exactly the variables' bits")
     ctx.bdd.reorder({b: k for k, b in enumerate(order)})
     return declared
 
@@ -340,14 +447,14 @@ def _load_bdds(ctx: Context, records: dict[str, Any], members: dict[str, bytes],
         for key, rec in records.items():
             data = members[f"bdd/{key}.dddmp"]
             if hashlib.sha256(data).hexdigest() != rec["sha256"]:
-                raise ControllerFileError(f"BDD {key} does not match its hash")
+                raise _Damaged(f"BDD {key} (bdd/{key}.dddmp) does not match its hash")
             if not set(rec["support"]) <= bits:
-                raise ControllerFileError(f"BDD {key} reads undeclared bits")
+                raise _Damaged(f"BDD {key} reads undeclared bits")
             where = os.path.join(tmp, f"{key}.dddmp")
             Path(where).write_bytes(data)
             (u,) = ctx.bdd.load(where)
             if (sorted(ctx.bdd.support(u)) != rec["support"]
                     or ctx.bdd.count(u, nvars=len(rec["support"])) != rec["count"]):
-                raise ControllerFileError(f"BDD {key} does not read back as saved")
+                raise _Damaged(f"BDD {key} (bdd/{key}.dddmp) does not read back as saved")
             out[key] = u
     return out

@@ -26,6 +26,7 @@ import math
 import re
 import sys
 import tomllib
+import warnings
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -47,9 +48,9 @@ from mas_bdd.abstraction import (
 )
 from mas_bdd.abstraction.budget import abstraction_bytes
 from mas_bdd.automata import Automaton, AutomatonError, HOAError, for_games, from_hoa
+from mas_bdd.budget import physical_bytes
 from mas_bdd.ltl import LTLSyntaxError, parse
 from mas_bdd.mas import Agent, PairBarrier, Problem, ProblemError, all_pairs
-from mas_bdd.budget import physical_bytes
 
 
 class SpecError(ValueError):
@@ -59,6 +60,15 @@ class SpecError(ValueError):
         self.path, self.field, self.message = path, field, message
         where = f"{path}: field {field!r}" if field else path
         super().__init__(f"{where}: {message}")
+
+
+class SpecWarning(UserWarning):
+    """A spec that is valid but does less than it may seem to ask (e.g. several agents
+    and no barrier); ``str()`` names the file and the field."""
+
+    def __init__(self, path: str, field: str, message: str) -> None:
+        self.path, self.field, self.message = path, field, message
+        super().__init__(f"{path}: field {field!r}: {message}")
 
 
 TOP = {"name", "description", "arena", "regions", "agents", "barrier"}
@@ -340,7 +350,7 @@ def _automaton(r: _Reader, value: Any, field: str) -> Automaton:
     except (OSError, UnicodeDecodeError) as e:
         raise r.fail(field, f"cannot read {where}: {e}") from None
     try:
-        return for_games(from_hoa(text))
+        return for_games(from_hoa(text, one_start=True))
     except HOAError as e:
         raise r.fail(field, f"{where}: {e}") from None
     except AutomatonError as e:
@@ -431,8 +441,15 @@ def _gamma(r: _Reader, value: Any, field: str) -> float:
 
 def _barriers(r: _Reader, raw: Any, names: list[str]) -> tuple[tuple[PairBarrier, ...], float]:
     if raw is None:
+        if len(names) > 1:
+            warnings.warn(SpecWarning(
+                r.path, "barrier", f"{len(names)} agents and no [barrier] table: nothing "
+                "keeps them apart (no collision avoidance); add one, or write "
+                "`[barrier]` with `pairs = []` to say that this is meant"), stacklevel=4)
         return (), 0.5
     t = r.table(raw, "barrier", BARRIER)
+    if t.get("pairs") == []:  # no barrier, said explicitly; a distance is then not needed
+        return (), _gamma(r, t.get("gamma", 0.5), "barrier.gamma")
     if "distance" not in t:
         raise r.fail("barrier.distance", "missing")
     d = r.number(t["distance"], "barrier.distance")
@@ -475,6 +492,30 @@ def _toml_error(path: str, text: str, e: tomllib.TOMLDecodeError) -> SpecError:
                      f"\n  {source}\n  {pad}^")
 
 
+MAX_NAME = 100  # characters of a spec's name
+
+
+def _name(r: _Reader, value: Any, stem: str) -> str:
+    """The spec's name (the file's stem by default).  It names the default output
+    folder results/<name>/, so it must be one plain folder name: a name from someone
+    else's spec cannot make a run write outside results/."""
+    name = r.text(value if value is not None else stem, "name")
+    given = "" if value is not None else f" (the file name {stem!r}, as no name is given)"
+    why = None
+    if any(c in name for c in "/\\:"):
+        why = "it contains '/', '\\' or ':'"
+    elif any(ord(c) < 32 or ord(c) == 127 for c in name):
+        why = "it contains a control character"
+    elif name.startswith(".") or name != name.strip():
+        why = "it starts with '.' or begins or ends with a space"
+    elif len(name) > MAX_NAME:
+        why = f"it is longer than {MAX_NAME} characters"
+    if why is not None:
+        raise r.fail("name", f"{name!r}{given} names the default output folder "
+                     f"results/<name>/, so it must be one plain folder name: {why}")
+    return name
+
+
 def _eta_override(eta: Any) -> float:
     if (isinstance(eta, bool) or not isinstance(eta, int | float) or not math.isfinite(eta)
             or eta <= 0):
@@ -510,7 +551,7 @@ def load_spec(path: str | Path, gamma: float | None = None,
     except tomllib.TOMLDecodeError as e:
         raise _toml_error(path, text, e) from None
     r.table(raw, "", TOP)
-    name = r.text(raw.get("name", Path(path).stem), "name")
+    name = _name(r, raw.get("name"), Path(path).stem)
     if "description" in raw:
         r.text(raw["description"], "description")
     arena = r.table(raw.get("arena", {}), "arena", ARENA)

@@ -15,6 +15,8 @@ import time
 from dataclasses import dataclass, field
 from enum import Enum
 
+from mas_bdd.budget import ArraysTooLarge, mib
+from mas_bdd.mas import arguments
 from mas_bdd.mas.barrier import BarrierError, PairTerms, pair_terms
 from mas_bdd.mas.local import local_controllers, solve_local
 from mas_bdd.mas.problem import Problem
@@ -29,7 +31,6 @@ from mas_bdd.mas.setup import (
 )
 from mas_bdd.progress import Report, Reporter
 from mas_bdd.symbolic import BDDNode, Context, IntVar
-from mas_bdd.budget import ArraysTooLarge, mib
 from mas_bdd.synthesis import (
     Controller,
     ControllerKind,
@@ -111,11 +112,15 @@ def synthesize(problem: Problem, method: Method | str = Method.PROPOSED,
     context) lets CUDD sift the variable order while the BDDs grow, instead of keeping
     ``layout``'s order.
     """
+    arguments.problem(problem)
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers must be a positive integer, got {workers!r}")
-    method = Method(method)
-    local = ControllerKind(local)
-    layout = Layout(layout)
+    method = arguments.choice(Method, method, "method")
+    local = arguments.choice(ControllerKind, local, "local")
+    layout = arguments.choice(Layout, layout, "layout")
+    arguments.memory(max_memory)
+    arguments.callback(progress)
+    arguments.flag(reordering, "reordering")
     if ctx is not None and (max_memory is not None or reordering):
         raise ValueError("max_memory and reordering configure a new context; give them to "
                          "Context() instead")
