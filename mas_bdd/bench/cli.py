@@ -14,8 +14,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from mas_bdd.bench.executors import EXECUTORS
 from mas_bdd.bench.grid import (
+    EXECUTORS,
     LAYOUTS,
     METHODS,
     BenchError,

@@ -23,11 +23,10 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import ExitStack, contextmanager
 from typing import Any
 
-from mas_bdd.bench.grid import Task
+from mas_bdd.bench.grid import EXECUTORS, Task
 from mas_bdd.bench.isolate import Limits, base_record, run_isolated
 from mas_bdd.bench.orphans import exit_with_parent
 
-EXECUTORS = ("sequential", "process", "dask")
 DASK_HINT = "install the dask extra: pip install 'mas_bdd[dask]'"
 CONNECT_TIMEOUT = 10  # seconds to reach a Dask scheduler
 RETRIES = 2  # resubmissions of a run whose Dask worker was lost (beyond Dask's own)

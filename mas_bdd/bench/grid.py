@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 METHODS = ("proposed", "monolithic")
+EXECUTORS = ("sequential", "process", "dask")  # mas_bdd.bench.executors
 
 
 class BenchError(ValueError):

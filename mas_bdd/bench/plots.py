@@ -33,7 +33,7 @@ def _gamma_plots(prefix: Path, rows: list[dict[str, Any]]) -> list[Path]:
     written = []
     for what, label in (("size", "controller size (state-input pairs)"),
                         ("time", "synthesis time (s)")):
-        fig = figure(figsize=(5.5 * len(panels) + 1, 4))
+        fig = figure(figsize=(5.5 * len(panels) + 1, 4), layout="constrained")
         axes = fig.subplots(1, len(panels), squeeze=False)
         for ax, ((spec, _, eta), mine) in zip(axes[0], panels.items(), strict=True):
             for (method,), pts in _by(mine, "method").items():
@@ -92,7 +92,7 @@ def _agents_plot(prefix: Path, rows: list[dict[str, Any]], config: dict[str, Any
 
     timeout, memory = config["timeout"], config.get("memory_gb")
     caps = {"timeout": f"{timeout:g} s", "out-of-memory": f"{memory:g} GiB" if memory else ""}
-    fig = figure(figsize=(5.5 * len(panels) + 1.5, 4))
+    fig = figure(figsize=(5.5 * len(panels) + 1.5, 4), layout="constrained")
     axes = fig.subplots(1, len(panels), squeeze=False)
     for ax, ((source,), mine) in zip(axes[0], panels.items(), strict=True):
         gammas = len({r["gamma"] for r in mine}) > 1

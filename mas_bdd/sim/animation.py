@@ -79,8 +79,7 @@ def animate(problem: Problem, sim: Simulation, path: Path,
         return [*trails, *dots, *squares, title]
 
     instant(sim.steps)
-    fig.canvas.draw()  # lay the figure out once, for the last instant ...
-    fig.set_layout_engine("none")  # ... and keep that layout for every frame
+    fig.tight_layout()  # once, for the last instant, and kept for every frame
     movie = FuncAnimation(fig, instant, frames=frames(sim.steps), blit=False)
     with atomic_path(path) as tmp:
         movie.save(tmp, writer=PillowWriter(fps=FPS), dpi=DPI * 2 // 3)

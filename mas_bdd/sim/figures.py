@@ -47,21 +47,23 @@ def _setup() -> None:
 
 
 def figure(**kwargs: Any) -> Any:
-    """A new matplotlib ``Figure`` on the Agg canvas (``kwargs`` as for ``Figure``),
-    laid out by the constrained layout unless told otherwise."""
+    """A new matplotlib ``Figure`` on the Agg canvas (``kwargs`` as for ``Figure``)."""
     _setup()
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(**{"layout": "constrained", **kwargs})
+    fig = Figure(**kwargs)
     FigureCanvasAgg(fig)
     return fig
 
 
 def save(fig: Any, path: Path, **kwargs: Any) -> None:
-    """Write ``fig`` as PNG to ``path`` atomically; glyphs no installed font has are one
-    warning (naming them), not one per glyph."""
+    """Write ``fig`` as PNG to ``path`` atomically, cropped to what it draws (unless a
+    layout engine places it); glyphs no installed font has are one warning (naming
+    them), not one per glyph."""
     missing: set[str] = set()
+    if fig.get_layout_engine() is None:
+        kwargs.setdefault("bbox_inches", "tight")
     with warnings.catch_warnings(record=True) as seen:
         warnings.simplefilter("always")
         with atomic_open(path, "wb") as f:
