@@ -109,3 +109,36 @@ def test_the_estimate_grows_with_the_grid_and_blocks_shrink_with_the_room():
     assert chunk_within(large, 10**12) == CHUNK
     assert chunk_within(large, 64 * MIB) < CHUNK
     assert chunk_within(large, 0) >= 2**12
+
+
+def test_the_barrier_terms_reserve_their_arrays_too(tmp_path):
+    # a 3,000-cell-wide corridor: each agent's abstraction is small, but the gaps between
+    # the two agents' cell centres are a 3,000 x 3,000 table (~200 MiB of arrays)
+    path = tmp_path / "corridor.toml"
+    path.write_text(textwrap.dedent("""\
+        name = "corridor"
+        [arena]
+        lower = [0, 0]
+        upper = [2999, 9]
+        eta = [1, 1]
+        inputs = [[-1, 0], [1, 0], [0, -1], [0, 1]]
+        [regions]
+        t1 = [[-0.5, 2.5], [-0.5, 2.5]]
+        t2 = [[2996.5, 2999.5], [6.5, 9.5]]
+        [[agents]]
+        name = "a1"
+        initial = [0, 0]
+        task = "F t1"
+        [[agents]]
+        name = "a2"
+        initial = [2999, 9]
+        task = "F t2"
+        [barrier]
+        distance = 3
+        """))
+    status, err, peak = run_capped(["run", str(path), "--memory", "0.25", "--quiet",
+                                    "--out", str(tmp_path / "out")], timeout=120)
+    assert status == 3, err
+    assert ("out of memory at step 'compose': building the barrier terms of 'a1' and 'a2'"
+            in err)
+    assert peak <= 0.25 * 2**30

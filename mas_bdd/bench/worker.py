@@ -2,8 +2,8 @@
 
 The parent (:mod:`mas_bdd.bench.isolate`) writes ``{"task": …, "memory_bytes": …}`` as
 JSON to standard input.  This process caps its address space (``RLIMIT_AS``) when asked,
-loads the spec, synthesises (with a progress callback, and the BDD manager capped below
-the process's cap so that the library names the step it ran out of memory in), measures
+loads the spec, synthesises (with a progress callback, and synthesize's memory cap below
+the address-space cap so that the library names the step it ran out of memory in), measures
 the controller, simulates, and writes lines ``MARK + json`` to standard output:
 ``{"event": …}`` as the run moves through its steps (so a parent that kills it knows
 where it was), then ``{"result": …}`` with the run's fields.
@@ -24,7 +24,8 @@ from mas_bdd.progress import ProgressEvent
 
 MARK = "MAS-BDD-BENCH "
 EVENT_INTERVAL = 0.2  # seconds between fixpoint-iteration events sent to the parent
-BDD_SHARE = 0.7  # of a run's memory cap for the BDD manager; Python and numpy need the rest
+BDD_SHARE = 0.7  # of a run's cap for synthesize's resident-memory cap (BDDs and arrays),
+# below the address-space cap, which counts mapped but unused memory too
 
 
 def emit(message: dict[str, Any]) -> None:
@@ -89,7 +90,7 @@ def _spec_path(task: dict[str, Any], tmp: Path) -> Path:
 def execute(task: dict[str, Any], tracker: Tracker, memory: int | None = None
             ) -> dict[str, Any]:
     """The measured fields of one run (see :data:`mas_bdd.bench.records.FIELDS`); with
-    ``memory`` (bytes, the process's cap) the BDD manager is capped below it, so the
+    ``memory`` (bytes, the address-space cap) synthesize is capped below it, so the
     library reports the step it ran out of memory in."""
     from mas_bdd.io import load_spec, spec_error
     from mas_bdd.mas import STEPS, ProblemError, synthesize

@@ -61,7 +61,7 @@ class _PairDistance:
             cj = mj.grid.lower[dj] + np.arange(mj.grid.shape[dj]) * mj.grid.eta[dj]
             diff = wrapped_gap(ci[:, None] - cj[None, :], period)
             self.axes.append((mi.x[di], mj.x[dj], diff))
-            values.update(np.round(diff, 9).ravel().tolist())
+            values.update(np.unique(np.round(diff, 9)).tolist())  # few: a grid's gaps repeat
         self.values = sorted(values)
 
     def at_least(self, t: float, post: bool = False) -> BDDNode:
@@ -77,6 +77,19 @@ class _PairDistance:
         for vi, vj, diff in self.axes:
             above |= self.ctx.table([vi, vj], diff > v + TOL)
         return self.at_least(v) & ~above
+
+
+def pair_bytes(mi: SymbolicModel, pi: tuple[int, ...], mj: SymbolicModel,
+               pj: tuple[int, ...]) -> int:
+    """Array bytes of one pair's terms, for the memory cap: per position axis the table
+    of centre gaps (n_i × n_j floats, rounded once more) and one comparator table over
+    the two variables' codes at a time."""
+    total = 0
+    for di, dj in zip(pi, pj, strict=True):
+        ni, nj = mi.grid.shape[di], mj.grid.shape[dj]
+        codes = (1 << mi.x[di].nbits) * (1 << mj.x[dj].nbits)
+        total += 24 * ni * nj + 16 * codes
+    return total
 
 
 def check_alpha(alpha: Alpha, radii: list[float]) -> None:

@@ -15,9 +15,9 @@ import time
 from dataclasses import dataclass, field
 from enum import Enum
 
-from mas_bdd.budget import ArraysTooLarge, mib
+from mas_bdd.budget import ArraysTooLarge, mib, reserve
 from mas_bdd.mas import arguments
-from mas_bdd.mas.barrier import BarrierError, PairTerms, pair_terms
+from mas_bdd.mas.barrier import BarrierError, PairTerms, pair_bytes, pair_terms
 from mas_bdd.mas.local import local_controllers, solve_local
 from mas_bdd.mas.problem import Problem
 from mas_bdd.mas.setup import (
@@ -84,9 +84,11 @@ def _pairs(problem: Problem, products: list[ProductAgent]) -> list[PairTerms]:
     terms = []
     for b in problem.barriers:
         i, j = index[b.first], index[b.second]
-        terms.append(pair_terms(b, products[i].model, problem.agents[i].position_dims,
-                                products[j].model, problem.agents[j].position_dims,
-                                problem.alpha_fn()))
+        mi, pi = products[i].model, problem.agents[i].position_dims
+        mj, pj = products[j].model, problem.agents[j].position_dims
+        with reserve(mi.ctx, pair_bytes(mi, pi, mj, pj),
+                     f"building the barrier terms of {b.first!r} and {b.second!r}"):
+            terms.append(pair_terms(b, mi, pi, mj, pj, problem.alpha_fn()))
     return terms
 
 
