@@ -132,9 +132,13 @@ def test_names_without_a_font_warn_once(tmp_path):
     problem = Problem("名字", (agent,))
     sim = Simulation(("机器人",), np.zeros((2, 1, 2)), np.zeros((1, 1), dtype=np.int64),
                      np.zeros((2, 1), dtype=np.int64), {"机器人": False}, 0, np.inf, {})
+    import matplotlib
+
+    before = list(matplotlib.rcParams["font.family"])
     with warnings.catch_warnings(record=True) as seen:
         warnings.simplefilter("always")
         sim_plots.plot_trajectories(problem, sim, tmp_path / "t.png", set())
+    assert matplotlib.rcParams["font.family"] == before  # the fallback is the plot's own
     glyphs = [w for w in seen if "Glyph" in str(w.message) or "font" in str(w.message)]
     assert len(glyphs) <= 1, [str(w.message) for w in glyphs]
     assert (tmp_path / "t.png").stat().st_size > 0

@@ -15,7 +15,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from mas_bdd.sim.figures import available, figure, save
+from mas_bdd.sim.figures import available, figure, save, styled
 
 
 def _by(rows: list[dict[str, Any]], *keys: str) -> dict[tuple, list[dict[str, Any]]]:
@@ -128,6 +128,7 @@ def _agents_plot(prefix: Path, rows: list[dict[str, Any]], config: dict[str, Any
     return [path]
 
 
+@styled
 def plot_all(prefix: Path, data: dict[str, Any]) -> list[Path]:
     """The plots the sweep's medians call for; none without matplotlib."""
     if not available():

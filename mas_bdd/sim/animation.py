@@ -14,7 +14,7 @@ import numpy as np
 from mas_bdd.files import atomic_path
 from mas_bdd.mas import Problem
 from mas_bdd.sim.closed_loop import Simulation
-from mas_bdd.sim.figures import DPI, figure
+from mas_bdd.sim.figures import DPI, figure, styled
 from mas_bdd.sim.plots import agent_path, draw_arena
 
 MAX_FRAMES = 200  # longer runs are shown at evenly spaced instants
@@ -37,6 +37,7 @@ def frames(steps: int, limit: int = MAX_FRAMES) -> np.ndarray:
     return np.unique(np.linspace(0, steps, limit).round().astype(int))
 
 
+@styled
 def animate(problem: Problem, sim: Simulation, path: Path,
             avoided: Mapping[str, Iterable[str]] | Iterable[str]) -> None:
     """Write the animation of ``sim`` to ``path`` (a GIF, atomically)."""

@@ -11,8 +11,9 @@ import functools
 import importlib.util
 import re
 import warnings
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from mas_bdd.files import atomic_open
 
@@ -21,6 +22,7 @@ FALLBACK_FONTS = ("DejaVu Sans", "Noto Sans", "Noto Sans CJK SC", "Noto Sans CJK
                   "Droid Sans Fallback", "Arial Unicode MS", "Segoe UI Symbol")
 """Families tried in turn for each glyph (those installed)."""
 DPI = 120
+T = TypeVar("T")
 _GLYPH = re.compile(r"Glyph (\d+) .*missing from")
 
 
@@ -35,20 +37,31 @@ def animation_available() -> bool:
 
 
 @functools.cache
-def _setup() -> None:
-    """Font fallback over the installed families of :data:`FALLBACK_FONTS`."""
-    import matplotlib
+def _fonts() -> dict[str, Any]:
+    """rc settings for font fallback over the installed :data:`FALLBACK_FONTS`."""
     from matplotlib import font_manager
 
     installed = {f.name for f in font_manager.fontManager.ttflist}
     families = [f for f in FALLBACK_FONTS if f in installed]
-    if families:
-        matplotlib.rcParams["font.family"] = families
+    return {"font.family": families} if families else {}
+
+
+def styled(draw: Callable[..., T]) -> Callable[..., T]:
+    """``draw`` (which makes and saves figures) with font fallback, in an rc context:
+    the caller's matplotlib settings are left as they were."""
+    @functools.wraps(draw)
+    def styled_draw(*args: Any, **kwargs: Any) -> T:
+        if not available():  # draw says what it does without matplotlib
+            return draw(*args, **kwargs)
+        import matplotlib
+
+        with matplotlib.rc_context(_fonts()):
+            return draw(*args, **kwargs)
+    return styled_draw
 
 
 def figure(**kwargs: Any) -> Any:
     """A new matplotlib ``Figure`` on the Agg canvas (``kwargs`` as for ``Figure``)."""
-    _setup()
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 

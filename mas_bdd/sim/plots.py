@@ -25,7 +25,7 @@ import numpy as np
 from mas_bdd.abstraction import Continuous, Grid, Region
 from mas_bdd.mas import Agent, Problem
 from mas_bdd.sim.closed_loop import Simulation, pair_distance
-from mas_bdd.sim.figures import available, figure, save
+from mas_bdd.sim.figures import available, figure, save, styled
 
 __all__ = ["available", "plot_distances", "plot_trajectories"]
 
@@ -161,6 +161,7 @@ def agent_path(agent: Agent, sim: Simulation, i: int, flow: bool = True) -> np.n
     return _unwound(agent.grid, dims, states[:, list(dims)])
 
 
+@styled
 def plot_trajectories(problem: Problem, sim: Simulation, path: Path,
                       avoided: Mapping[str, Iterable[str]] | Iterable[str]) -> None:
     """Arena, regions (``avoided``, per agent or for all: grey) and every agent's path."""
@@ -183,6 +184,7 @@ def plot_trajectories(problem: Problem, sim: Simulation, path: Path,
     save(fig, path)
 
 
+@styled
 def plot_distances(problem: Problem, sim: Simulation, path: Path) -> None:
     """Pairwise ∞-distances over time, with the required distance ``d`` and the
     distance ``d + L·η_max/2`` that the barrier's safe set keeps between cell centres."""
