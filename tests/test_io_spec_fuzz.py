@@ -456,12 +456,15 @@ def test_input_list_too_long(tmp_path, monkeypatch):
         load_spec(paper(tmp_path))
 
 
-def test_cli_out_of_memory_without_memory_cap(tmp_path, capsys):
+def test_cli_grid_beyond_the_machine_without_memory_cap(tmp_path, capsys):
+    """10^13 cells cannot be abstracted on any machine here: bad input, refused before
+    any work, naming the field and the cell count (it used to run out of memory in the
+    abstraction)."""
     text = base("patrol-1-agent.toml").replace("eta = [1, 1]", "eta = [1e-12, 1]")
     path = tmp_path / "spec.toml"
     path.write_text(text)
     status, err = run_cli(path, tmp_path, capsys)
-    assert status == 3 and "out of memory at step 'abstraction'" in err, err
+    assert status == 2 and "field 'arena.eta'" in err and "10,000,000,000,001 × 11" in err, err
     assert "--memory" not in err and "Traceback" not in err
 
 
