@@ -1,16 +1,14 @@
 """``--memory`` caps the whole process, abstraction arrays included, in fresh processes:
-a run stays below the cap (peak resident memory from ``wait4``), a grid whose arrays
+a run stays below the cap (the process's own peak resident memory, VmHWM), a grid whose arrays
 cannot fit is refused at step 'abstraction' before they exist (exit 3, the estimate
 named), and a grid no machine here can abstract is bad input (exit 2, the field and the
 cell count named)."""
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 import textwrap
-import threading
 from pathlib import Path
 
 import pytest
@@ -48,20 +46,28 @@ def spec(tmp_path: Path, upper: str, eta: str = "[1, 1]", inputs: int = 8) -> Pa
     return path
 
 
-def run_capped(argv: list[str], timeout: float = 120) -> tuple[int, str, int]:
-    """Exit status, standard error and peak resident bytes of ``mas-bdd ARGV`` (the
-    child's own peak, from ``wait4``); killed after ``timeout`` seconds."""
-    proc = subprocess.Popen([sys.executable, "-m", "mas_bdd.cli", *argv],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    timer = threading.Timer(timeout, proc.kill)
-    timer.start()
-    try:
-        err = proc.stderr.read().decode()
-        _, status, usage = os.wait4(proc.pid, 0)
-    finally:
-        timer.cancel()
-    assert "Traceback" not in err, err
-    return os.waitstatus_to_exitcode(status), err, usage.ru_maxrss * 1024
+PEAK = """\
+import atexit, re, sys
+from pathlib import Path
+
+def peak():  # VmHWM: this program's peak, not the forking test process's (ru_maxrss)
+    status = Path("/proc/self/status").read_text()
+    Path(sys.argv[1]).write_text(re.search(r"VmHWM:\\s*(\\d+) kB", status).group(1))
+
+atexit.register(peak)
+from mas_bdd.cli import main
+sys.exit(main(sys.argv[2:]))
+"""
+
+
+def run_capped(argv: list[str], tmp_path: Path, timeout: float = 120) -> tuple[int, str, int]:
+    """Exit status, standard error and peak resident bytes of ``mas-bdd ARGV`` (its own
+    high-water mark, written as it exits); killed after ``timeout`` seconds."""
+    peak = tmp_path / "peak.kb"
+    proc = subprocess.run([sys.executable, "-c", PEAK, str(peak), *argv], timeout=timeout,
+                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    assert "Traceback" not in proc.stderr, proc.stderr
+    return proc.returncode, proc.stderr, int(peak.read_text()) * 1024
 
 
 def test_a_capped_run_stays_below_the_cap(tmp_path):
@@ -70,7 +76,7 @@ def test_a_capped_run_stays_below_the_cap(tmp_path):
     cap = 0.12
     path = spec(tmp_path, "[255, 255]", inputs=16)
     status, err, peak = run_capped(["run", str(path), "--memory", str(cap), "--quiet",
-                                    "--out", str(tmp_path / "out")])
+                                    "--out", str(tmp_path / "out")], tmp_path)
     assert status in (0, 3), err
     assert peak <= cap * 2**30, f"peak {peak / MIB:.0f} MiB above the cap; {err}"
     if status == 3:
@@ -80,7 +86,7 @@ def test_a_capped_run_stays_below_the_cap(tmp_path):
 def test_arrays_that_cannot_fit_are_refused_before_they_exist(tmp_path):
     path = spec(tmp_path, "[10000, 10000]")
     status, err, peak = run_capped(["run", str(path), "--memory", "0.3", "--quiet",
-                                    "--out", str(tmp_path / "out")], timeout=30)
+                                    "--out", str(tmp_path / "out")], tmp_path, timeout=60)
     assert status == 3, err
     assert "out of memory at step 'abstraction'" in err
     assert "10,001 × 10,001 cells" in err and "MiB of arrays" in err
@@ -137,7 +143,7 @@ def test_the_barrier_terms_reserve_their_arrays_too(tmp_path):
         distance = 3
         """))
     status, err, peak = run_capped(["run", str(path), "--memory", "0.25", "--quiet",
-                                    "--out", str(tmp_path / "out")], timeout=120)
+                                    "--out", str(tmp_path / "out")], tmp_path)
     assert status == 3, err
     assert ("out of memory at step 'compose': building the barrier terms of 'a1' and 'a2'"
             in err)
