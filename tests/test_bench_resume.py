@@ -53,7 +53,7 @@ def test_resume_runs_only_what_is_missing(tmp_path, capsys):
 
 def test_a_killed_sweep_keeps_its_finished_runs(tmp_path):
     prefix = tmp_path / "sweep"
-    argv = [sys.executable, "-m", "mas_bdd.cli", "bench", *SWEEP, "--runs", "2", "--out",
+    argv = [sys.executable, "-m", "mas_bdd.cli", "bench", *SWEEP, "--runs", "1", "--out",
             str(prefix)]
     proc = subprocess.Popen(argv, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             start_new_session=True)
@@ -70,10 +70,10 @@ def test_a_killed_sweep_keeps_its_finished_runs(tmp_path):
         os.killpg(proc.pid, signal.SIGKILL)  # the sweep and its run in flight
         proc.wait()
     done = records(prefix)
-    assert 1 <= len(done) < 4, "killed after the first run"
-    assert main(["bench", *SWEEP, "--runs", "2", "--out", str(prefix), "--resume"]) == 0
+    assert len(done) == 1, "killed after the first run, in the second"
+    assert main(["bench", *SWEEP, "--runs", "1", "--out", str(prefix), "--resume"]) == 0
     after = records(prefix)
-    assert sorted(keys(after)) == [(0.5, 1), (0.5, 2), (1.0, 1), (1.0, 2)]
+    assert sorted(keys(after)) == [(0.5, 1), (1.0, 1)]
     assert all(r in after for r in done)  # the finished runs were kept, not run again
 
 

@@ -169,9 +169,11 @@ def test_trajectories_csv_holds_the_simulated_closed_loop(capsys, tmp_path):
 def test_animate_writes_the_closed_loop_as_a_gif(capsys, tmp_path):
     pytest.importorskip("matplotlib")
     image = pytest.importorskip("PIL.Image")
-    rc, out, err = run(capsys, "run", PAPER, "--animate", "--out", tmp_path, "--quiet")
+    rc, out, err = run(capsys, "run", PAPER, "--animate", "--horizon", "4", "--out", tmp_path,
+                       "--quiet")
     assert rc == 0, err
     steps = json.loads((tmp_path / "summary.json").read_text())["simulation"]["steps"]
+    assert steps == 4
     with image.open(tmp_path / "trajectories.gif") as gif:
         assert gif.format == "GIF" and gif.n_frames == steps + 1
         first = np.asarray(gif.convert("RGB"))
