@@ -46,9 +46,9 @@ def manager_cap(max_memory: int, manager_bytes: int = 0) -> int:
     return max(MIB, int((max_memory - rest) * MARGIN))
 
 
-class ArraysTooLarge(MemoryError):
-    """An estimate of arrays that does not fit below the memory cap; ``str()`` says what
-    needed how much."""
+class CapReached(MemoryError):
+    """The memory cap reached (or arrays estimated not to fit below it); ``str()`` says
+    what needed how much."""
 
 
 def mib(nbytes: float) -> str:
@@ -59,7 +59,7 @@ def mib(nbytes: float) -> str:
 def reserve(ctx: Any, nbytes: int, what: str) -> Iterator[None]:
     """Room for ``nbytes`` of arrays while the block runs, on a capped ``ctx``
     (:class:`~mas_bdd.symbolic.Context`; without a cap nothing is checked).  Raises
-    :class:`ArraysTooLarge` naming ``what`` before anything is allocated when the
+    :class:`CapReached` naming ``what`` before anything is allocated when the
     arrays do not fit beside what the process holds; otherwise the manager's cap is
     lowered by what they take until the block ends."""
     if ctx.max_memory is None or ctx.manager_cap is None:
@@ -68,12 +68,18 @@ def reserve(ctx: Any, nbytes: int, what: str) -> Iterator[None]:
     held = resident_bytes() or 0
     room = ctx.max_memory - held - nbytes
     if room < 0:
-        raise ArraysTooLarge(f"{what} needs about {mib(nbytes)} of arrays, and the process "
+        raise CapReached(f"{what} needs about {mib(nbytes)} of arrays, and the process "
                              f"already holds {mib(held)} of its {mib(ctx.max_memory)} cap")
     cap = ctx.manager_cap
     used = ctx.memory_in_use() or 0
-    ctx.cap_manager(min(cap, used + int(room * MARGIN)))
+    lowered = min(cap, used + int(room * MARGIN))
+    ctx.cap_manager(lowered)
     try:
         yield
+    except (RuntimeError, ValueError) as e:  # CUDD reports a failed operation so
+        if ctx.out_of_memory():  # at the lowered cap, which is restored below
+            raise CapReached(f"{what}: its BDDs reached the {mib(lowered)} its arrays "
+                              f"leave below the {mib(ctx.max_memory)} cap") from e
+        raise
     finally:
         ctx.cap_manager(cap)

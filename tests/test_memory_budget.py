@@ -11,6 +11,7 @@ import sys
 import textwrap
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from mas_bdd.abstraction import Grid
@@ -148,3 +149,19 @@ def test_the_barrier_terms_reserve_their_arrays_too(tmp_path):
     assert ("out of memory at step 'compose': building the barrier terms of 'a1' and 'a2'"
             in err)
     assert peak <= 0.25 * 2**30
+
+
+def test_bdds_that_fill_the_room_left_by_arrays_reach_the_cap_by_name():
+    """Inside a reservation the manager's cap is lowered; an operation failing there is
+    the cap reached (named), and the cap is restored after."""
+    from mas_bdd.budget import CapReached, reserve, resident_bytes
+
+    ctx = Context(max_memory=resident_bytes() + 200 * MIB)
+    full = ctx.manager_cap
+    x, y = ctx.declare_block([("x", 2**11), ("y", 2**11)])
+    truth = np.random.default_rng(0).random((2**11, 2**11)) < 0.5  # ~25 MiB of BDD
+    room = 8 * MIB  # what the "arrays" leave the manager
+    with pytest.raises(CapReached, match="a test: its BDDs reached the"), \
+            reserve(ctx, ctx.max_memory - resident_bytes() - room, "a test"):
+        ctx.table([x, y], truth)
+    assert ctx.manager_cap == full

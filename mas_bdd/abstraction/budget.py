@@ -76,7 +76,7 @@ def abstraction_budget(ctx: Any, grid: Grid, num_inputs: int, atoms: int,
                        what: str) -> Iterator[int]:
     """The block size for abstracting an agent (``what`` names it in an error) on
     ``ctx``, with room for its arrays reserved while the block runs; without a memory cap
-    the default.  Raises :class:`~mas_bdd.budget.ArraysTooLarge` when the
+    the default.  Raises :class:`~mas_bdd.budget.CapReached` when the
     arrays cannot fit below the cap."""
     if ctx.max_memory is None:
         yield CHUNK

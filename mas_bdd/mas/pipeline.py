@@ -15,7 +15,7 @@ import time
 from dataclasses import dataclass, field
 from enum import Enum
 
-from mas_bdd.budget import ArraysTooLarge, mib, reserve
+from mas_bdd.budget import CapReached, mib, reserve
 from mas_bdd.mas import arguments
 from mas_bdd.mas.barrier import BarrierError, PairTerms, pair_bytes, pair_terms
 from mas_bdd.mas.local import local_controllers, solve_local
@@ -139,7 +139,7 @@ def synthesize(problem: Problem, method: Method | str = Method.PROPOSED,
         if not (isinstance(e, MemoryError) or ctx.out_of_memory()):
             raise
         step = reporter.step
-        why = str(e) if isinstance(e, ArraysTooLarge) else None
+        why = str(e) if isinstance(e, CapReached) else None
     # outside the handler, so the traceback's frames (and their BDDs) are gone
     if why is None:
         used = ctx.memory_in_use()
