@@ -76,8 +76,10 @@ def reserve(ctx: Any, nbytes: int, what: str) -> Iterator[None]:
     ctx.cap_manager(lowered)
     try:
         yield
-    except (RuntimeError, ValueError) as e:  # CUDD reports a failed operation so
-        if ctx.out_of_memory():  # at the lowered cap, which is restored below
+    except (RuntimeError, ValueError) as e:
+        # dd.cudd reports a failed operation as a plain RuntimeError or ValueError (input
+        # errors are subclasses); at the lowered cap, which is restored below, it is the cap
+        if type(e) in (RuntimeError, ValueError) and ctx.out_of_memory():
             raise CapReached(f"{what}: its BDDs reached the {mib(lowered)} its arrays "
                               f"leave below the {mib(ctx.max_memory)} cap") from e
         raise
