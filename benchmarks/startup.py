@@ -32,11 +32,13 @@ COMMANDS = {
 
 
 def _commit(root: Path) -> str:
+    """The checkout's commit, or its folder's name where it is no git checkout (e.g. an
+    export: ``git archive COMMIT | tar -x -C /tmp/base-COMMIT``)."""
     try:
         return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, text=True,
                               capture_output=True, check=True).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
-        return "unknown"
+        return root.name
 
 
 def wall(root: Path, argv: list[str], out: str) -> float:
@@ -63,7 +65,7 @@ def main() -> None:
     times: dict[str, dict[str, list[float]]] = {k: {c: [] for c in COMMANDS} for k in roots}
     load = []
     with tempfile.TemporaryDirectory() as tmp:
-        for name, root in roots.items():  # warm the file cache, not measured
+        for root in roots.values():  # warm the file cache, not measured
             for argv in COMMANDS.values():
                 wall(root, argv, tmp)
         for _ in range(args.runs):

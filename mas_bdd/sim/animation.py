@@ -6,7 +6,6 @@ agents keep ‖p_i − p_j‖∞ ≥ d exactly when their squares do not overlap
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 import numpy as np
@@ -14,8 +13,8 @@ import numpy as np
 from mas_bdd.files import atomic_path
 from mas_bdd.mas import Problem
 from mas_bdd.sim.closed_loop import Simulation
-from mas_bdd.sim.figures import DPI, figure, styled
-from mas_bdd.sim.plots import agent_path, draw_arena
+from mas_bdd.sim.figures import DPI, styled
+from mas_bdd.sim.plots import Avoided, agent_path, arena_figure
 
 MAX_FRAMES = 200  # longer runs are shown at evenly spaced instants
 FPS = 8
@@ -39,14 +38,12 @@ def frames(steps: int, limit: int = MAX_FRAMES) -> np.ndarray:
 
 @styled
 def animate(problem: Problem, sim: Simulation, path: Path,
-            avoided: Mapping[str, Iterable[str]] | Iterable[str]) -> None:
+            avoided: Avoided) -> None:
     """Write the animation of ``sim`` to ``path`` (a GIF, atomically)."""
     from matplotlib.animation import FuncAnimation, PillowWriter
     from matplotlib.patches import Rectangle
 
-    fig = figure(figsize=(6.5, 6))
-    ax = fig.add_subplot()
-    palette = draw_arena(ax, problem, avoided)
+    fig, ax, palette = arena_figure(problem, avoided)
     radii = _radii(problem)
     samples = [agent_path(a, sim, i, flow=False) for i, a in enumerate(problem.agents)]
     trails, dots, squares = [], [], []

@@ -88,7 +88,11 @@ def arena_limits(agent: Agent) -> tuple[tuple[float, float], ...]:
                  for d in agent.position_dims[:2])
 
 
-def _avoided_by(problem: Problem, avoided: Mapping[str, Iterable[str]] | Iterable[str]
+Avoided = Mapping[str, Iterable[str]] | Iterable[str]
+"""The regions each agent's task avoids (by agent name), or the same for all."""
+
+
+def _avoided_by(problem: Problem, avoided: Avoided
                 ) -> dict[str, set[str]]:
     if isinstance(avoided, Mapping):
         return {a.name: set(avoided.get(a.name, ())) for a in problem.agents}
@@ -97,7 +101,7 @@ def _avoided_by(problem: Problem, avoided: Mapping[str, Iterable[str]] | Iterabl
 
 
 def draw_arena(ax: Any, problem: Problem,
-               avoided: Mapping[str, Iterable[str]] | Iterable[str]) -> list[str]:
+               avoided: Avoided) -> list[str]:
     """Axes limits, labels and regions of the arena; the agents' colours."""
     from matplotlib.patches import Rectangle
 
@@ -128,6 +132,14 @@ def draw_arena(ax: Any, problem: Problem,
                                 bbox={"boxstyle": "round,pad=0.15", "facecolor": "white",
                                       "alpha": 0.7, "linewidth": 0})
     return palette
+
+
+def arena_figure(problem: Problem, avoided: Avoided) -> tuple[Any, Any, list[str]]:
+    """A figure with one axes showing the arena (:func:`draw_arena`), and the agents'
+    colours."""
+    fig = figure(figsize=(6.5, 6))
+    ax = fig.add_subplot()
+    return fig, ax, draw_arena(ax, problem, avoided)
 
 
 def flow_path(agent: Agent, states: np.ndarray, inputs: np.ndarray | None) -> np.ndarray:
@@ -163,11 +175,9 @@ def agent_path(agent: Agent, sim: Simulation, i: int, flow: bool = True) -> np.n
 
 @styled
 def plot_trajectories(problem: Problem, sim: Simulation, path: Path,
-                      avoided: Mapping[str, Iterable[str]] | Iterable[str]) -> None:
+                      avoided: Avoided) -> None:
     """Arena, regions (``avoided``, per agent or for all: grey) and every agent's path."""
-    fig = figure(figsize=(6.5, 6))
-    ax = fig.add_subplot()
-    palette = draw_arena(ax, problem, avoided)
+    fig, ax, palette = arena_figure(problem, avoided)
     for i, (a, colour) in enumerate(zip(problem.agents, palette, strict=True)):
         p = agent_path(a, sim, i)
         ax.plot(p[:, 0], p[:, 1], "-", color=colour, linewidth=1.5, label=a.name, zorder=3)
