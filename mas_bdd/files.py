@@ -17,10 +17,13 @@ from typing import IO, Any
 
 
 @contextlib.contextmanager
-def atomic_path(path: str | Path) -> Iterator[Path]:
+def atomic_path(path: str | Path, durable: bool = False) -> Iterator[Path]:
     """A temporary path next to ``path`` (same suffix, for writers that go by it) to
-    write the file to; when the block ends without an exception the file is flushed to
-    disk and renamed to ``path``, otherwise removed.  The folder is made if missing."""
+    write the file to; when the block ends without an exception it is renamed to
+    ``path``, otherwise removed.  The rename alone is what keeps a killed writer from
+    leaving half a file; ``durable`` also flushes the file to disk first (for files that
+    took long to make: controller files, sweeps), so a power cut cannot leave an empty
+    one.  The folder is made if missing."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".tmp{path.suffix}",
@@ -29,8 +32,9 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     tmp = Path(name)
     try:
         yield tmp
-        with tmp.open("rb") as f:
-            os.fsync(f.fileno())
+        if durable:
+            with tmp.open("rb") as f:
+                os.fsync(f.fileno())
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it private; as open() would
         os.replace(tmp, path)
     except BaseException:
@@ -40,13 +44,14 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
 
 
 @contextlib.contextmanager
-def atomic_open(path: str | Path, mode: str = "w", **kwargs: Any) -> Iterator[IO[Any]]:
+def atomic_open(path: str | Path, mode: str = "w", durable: bool = False,
+                **kwargs: Any) -> Iterator[IO[Any]]:
     """Open a temporary file next to ``path`` (``mode`` "w" or "wb", ``kwargs`` as for
     :func:`open`), renamed to ``path`` when the block ends without an exception (see
     :func:`atomic_path`)."""
     if mode not in ("w", "wb"):
         raise ValueError(f"atomic_open writes whole files: mode 'w' or 'wb', not {mode!r}")
-    with atomic_path(path) as tmp, tmp.open(mode, **kwargs) as f:
+    with atomic_path(path, durable) as tmp, tmp.open(mode, **kwargs) as f:
         yield f
 
 
@@ -56,16 +61,10 @@ def _umask() -> int:
     return mask
 
 
-def write_text(path: str | Path, text: str) -> None:
-    """``path`` holds ``text`` (UTF-8), written atomically."""
-    with atomic_open(path, "w", encoding="utf-8", newline="") as f:
+def write_text(path: str | Path, text: str, durable: bool = False) -> None:
+    """``path`` holds ``text`` (UTF-8), written atomically (see :func:`atomic_path`)."""
+    with atomic_open(path, "w", durable, encoding="utf-8", newline="") as f:
         f.write(text)
-
-
-def write_bytes(path: str | Path, data: bytes) -> None:
-    """``path`` holds ``data``, written atomically."""
-    with atomic_open(path, "wb") as f:
-        f.write(data)
 
 
 def check_writable(folder: str | Path) -> None:

@@ -39,7 +39,7 @@ def write_csv(path: Path, records: list[dict[str, Any]]) -> None:
     rows.writerow(FIELDS)
     for r in records:
         rows.writerow([csv_cell(r[k]) for k in FIELDS])
-    write_text(path, out.getvalue())
+    write_text(path, out.getvalue(), durable=True)
 
 
 def _num(value: Any, fmt: str) -> str:
@@ -130,7 +130,7 @@ def write_records(prefix: Path, data: dict[str, Any]) -> list[Path]:
     """Write NAME.json and NAME.csv next to ``prefix`` (each atomically, so a sweep
     stopped at any moment leaves whole files of the runs so far); their paths."""
     out = paths(prefix)
-    write_text(out["json"], json.dumps(data, indent=2) + "\n")
+    write_text(out["json"], json.dumps(data, indent=2) + "\n", durable=True)
     write_csv(out["csv"], data["runs"])
     return [out["json"], out["csv"]]
 

@@ -193,7 +193,8 @@ def _spec_hash(spec_path: str | Path) -> str:
 def _write_zip(path: Path, meta: str, files: dict[str, bytes]) -> None:
     """The archive, written atomically (:mod:`mas_bdd.files`: no half-written file)."""
     try:
-        with atomic_path(path) as tmp, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
+        with atomic_path(path, durable=True) as tmp, \
+                zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr(META, meta)
             for key, data in files.items():
                 z.writestr(f"bdd/{key}.dddmp", data)
