@@ -63,6 +63,7 @@ def worker(case: str) -> dict[str, Any]:
     from mas_bdd.io.results import domain_cells
     from mas_bdd.io.spec import load_spec
     from mas_bdd.mas import synthesize
+    from mas_bdd.sim.refined import RefinedController
 
     conf = CASES[case]
     problem = load_spec(ROOT / "specs" / f"{conf['spec']}.toml", eta=conf.get("eta"))
@@ -86,7 +87,7 @@ def worker(case: str) -> dict[str, Any]:
         "cells": model.num_cells,
         "inputs": len(model.inputs),
         "transitions": model.num_transitions(),
-        "domain": domain_cells(result),
+        "domain": domain_cells(RefinedController.of(result)),
         "domain_outside_target": outside,
         "product_states": None if c is None else c.domain_size(),
         "relation_nodes": ctx.nodes(model.transitions),

@@ -9,23 +9,22 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import TYPE_CHECKING
 
-from mas_bdd.io import ControllerFileError, LoadedController, load_controller, load_spec
-from mas_bdd.mas import Problem
-from mas_bdd.mas.verify import (
-    Counterexample,
-    Mode,
-    Verification,
-    VerificationError,
-    abstractions,
-    verify_controller,
-)
+if TYPE_CHECKING:  # the command line imports the layers only when a command runs
+    from mas_bdd.io import LoadedController
+    from mas_bdd.mas import Problem
+    from mas_bdd.mas.verify import Counterexample, Mode, Verification
+
+MODES = ("auto", "joint", "per-agent")  # mas_bdd.mas.verify.Mode, and auto
 
 
 def verify_loaded(problem: Problem, loaded: LoadedController,
                   mode: Mode | str | None = None) -> Verification:
     """Verify a controller read from a file on ``problem`` (the spec it was made for),
     with the agents' abstractions built again on the file's BDD manager."""
+    from mas_bdd.mas.verify import VerificationError, abstractions, verify_controller
+
     refined = loaded.refined
     c = refined.controller
     if not len(refined.agents) == len(c.inputs) == len(problem.agents):
@@ -89,7 +88,7 @@ def add_verify_parser(subparsers: argparse._SubParsersAction) -> argparse.Argume
                    help="the --eta the controller was synthesised with, if any")
     p.add_argument("--method", default=None,
                    help="refuse a controller made by another method (proposed, monolithic, ...)")
-    p.add_argument("--mode", choices=["auto", *(m.value for m in Mode)], default="auto",
+    p.add_argument("--mode", choices=MODES, default="auto",
                    help="per-agent where exact (default auto), or force one")
     p.set_defaults(func=cmd_verify)
     return p
@@ -97,6 +96,9 @@ def add_verify_parser(subparsers: argparse._SubParsersAction) -> argparse.Argume
 
 def cmd_verify(args: argparse.Namespace) -> int:
     """``mas-bdd verify``: 0 verified, 1 violated, 2 bad input (message on stderr)."""
+    from mas_bdd.io import ControllerFileError, load_controller, load_spec
+    from mas_bdd.mas.verify import VerificationError
+
     try:
         try:
             problem = load_spec(args.spec, eta=args.eta)

@@ -637,7 +637,7 @@ def test_controller_files_verify_on_the_command_line(paper, tmp_path, capsys):
     damaged = tmp_path / "damaged.mbc"
     damaged.write_bytes(good.read_bytes()[:1000])
     assert main(["verify", str(PAPER), "--controller", str(damaged)]) == 2
-    assert "corrupt" in capsys.readouterr().err
+    assert "damaged" in capsys.readouterr().err
 
 
 # ---------------------------------------------------------------------------- sequential

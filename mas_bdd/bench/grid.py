@@ -15,6 +15,7 @@ from pathlib import Path
 
 METHODS = ("proposed", "monolithic", "sequential")
 JOINT = METHODS[:2]  # the methods that solve one game over all agents
+EXECUTORS = ("sequential", "process", "dask")  # mas_bdd.bench.executors
 
 
 class BenchError(ValueError):

@@ -72,7 +72,7 @@ class PairDistance:
             pre = ctx.tabulator([vi, vj]).diagram(codes, pad=-1)
             post = ctx.tabulator([ctx.post(vi), ctx.post(vj)]).diagram(codes, pad=-1)
             self.axes.append((gaps, pre, post))
-            values.update(np.round(diff, 9).ravel().tolist())
+            values.update(np.unique(np.round(diff, 9)).tolist())  # few: a grid's gaps repeat
         self.values = sorted(values)
         self._made: dict[tuple[str, float, bool], BDDNode] = {}
 
@@ -99,6 +99,19 @@ class PairDistance:
             above = self._any_axis(lambda g: g > v + TOL, False)
             self._made[key] = self.at_least(v) & ~above
         return self._made[key]
+
+
+def pair_bytes(mi: SymbolicModel, pi: tuple[int, ...], mj: SymbolicModel,
+               pj: tuple[int, ...]) -> int:
+    """Array bytes of one pair's terms, for the memory cap: per position axis the table
+    of centre gaps (n_i × n_j floats, rounded once more) and one comparator table over
+    the two variables' codes at a time."""
+    total = 0
+    for di, dj in zip(pi, pj, strict=True):
+        ni, nj = mi.grid.shape[di], mj.grid.shape[dj]
+        codes = (1 << mi.x[di].nbits) * (1 << mj.x[dj].nbits)
+        total += 24 * ni * nj + 16 * codes
+    return total
 
 
 def check_alpha(alpha: Alpha, radii: list[float]) -> None:

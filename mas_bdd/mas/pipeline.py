@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import time
 
-from mas_bdd.mas.barrier import BarrierError, PairTerms, pair_terms
+from mas_bdd.budget import CapReached, mib, reserve
+from mas_bdd.mas import arguments
+from mas_bdd.mas.barrier import BarrierError, PairTerms, pair_bytes, pair_terms
 from mas_bdd.mas.local import local_controllers, solve_local
 from mas_bdd.mas.problem import Problem
 from mas_bdd.mas.result import Condition, Method, Ordering, Result
@@ -38,9 +40,11 @@ def _pairs(problem: Problem, products: list[ProductAgent]) -> list[PairTerms]:
     terms = []
     for b in problem.barriers:
         i, j = index[b.first], index[b.second]
-        terms.append(pair_terms(b, products[i].model, problem.agents[i].position_dims,
-                                products[j].model, problem.agents[j].position_dims,
-                                problem.alpha_fn()))
+        mi, pi = products[i].model, problem.agents[i].position_dims
+        mj, pj = products[j].model, problem.agents[j].position_dims
+        with reserve(mi.ctx, pair_bytes(mi, pi, mj, pj),
+                     f"building the barrier terms of {b.first!r} and {b.second!r}"):
+            terms.append(pair_terms(b, mi, pi, mj, pj, problem.alpha_fn()))
     return terms
 
 
@@ -73,17 +77,21 @@ def synthesize(problem: Problem, method: Method | str = Method.PROPOSED,
     finds no strategy may move ahead of the one blocking it (default: the number of
     agents).
     """
+    arguments.problem(problem)
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers must be a positive integer, got {workers!r}")
-    method = Method(method)
-    condition = Condition(condition)
+    method = arguments.choice(Method, method, "method")
+    condition = arguments.choice(Condition, condition, "condition")
     tries = len(problem.agents) if tries is None else tries
     if isinstance(tries, bool) or not isinstance(tries, int) or tries < 0:
         raise ValueError(f"tries must be a non-negative integer, got {tries!r}")
-    local = ControllerKind(local)
+    local = arguments.choice(ControllerKind, local, "local")
     if layout is None:
         layout = Layout.INTERLEAVED if method is Method.SEQUENTIAL else Layout.AGENTS
-    layout = Layout(layout)
+    layout = arguments.choice(Layout, layout, "layout")
+    arguments.memory(max_memory)
+    arguments.callback(progress)
+    arguments.flag(reordering, "reordering")
     if ctx is not None and (max_memory is not None or reordering):
         raise ValueError("max_memory and reordering configure a new context; give them to "
                          "Context() instead")
@@ -100,15 +108,19 @@ def synthesize(problem: Problem, method: Method | str = Method.PROPOSED,
         if not (isinstance(e, MemoryError) or ctx.out_of_memory()):
             raise
         step = reporter.step
+        why = str(e) if isinstance(e, CapReached) else None
     # outside the handler, so the traceback's frames (and their BDDs) are gone
-    used = ctx.memory_in_use()
-    held = "" if used is None else f"; the BDD manager holds {used / 2**20:.0f} MiB"
-    cap = "" if ctx.max_memory is None else f" of its {ctx.max_memory / 2**20:.0f} MiB cap"
+    if why is None:
+        used = ctx.memory_in_use()
+        why = "" if used is None else f"the BDD manager holds {mib(used)}"
+        if ctx.manager_cap is not None:
+            why += f" of the {mib(ctx.manager_cap)} it may take under the process's " \
+                   f"{mib(ctx.max_memory)} cap"
     times = dict(clock.times)
     times["total"] = time.perf_counter() - start
     return Result(problem, method, False, None, [], {}, times, step,
-                  f"out of memory at step '{step}'{held}{cap}", out_of_memory=True,
-                  context=ctx, layout=layout)
+                  f"out of memory at step '{step}'" + (f": {why}" if why else ""),
+                  out_of_memory=True, context=ctx, layout=layout)
 
 
 def _synthesize(problem: Problem, method: Method, local: ControllerKind, ctx: Context,

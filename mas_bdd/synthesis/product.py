@@ -49,6 +49,16 @@ def _shannon(aut_bdd: Any, f: Any, ctx: Context, atoms: Mapping[str, Atom],
     return memo[f]
 
 
+def first_states(ctx: Context, automaton: Any, q: IntVar, atoms: Mapping[str, Atom]
+                 ) -> BDDNode:
+    """``(x̂, q)``: the automaton states a run can start in at each cell, after reading
+    one of the cell's possible letters from the initial state."""
+    out = ctx.false
+    for label, dst in automaton.edges[automaton.initial]:
+        out |= transfer_label(automaton.bdd, label, ctx, atoms) & ctx.eq(q, dst)
+    return out
+
+
 def good_states(automaton: Any) -> set[int]:
     """Automaton states whose colour is even: the accepting states of a Büchi automaton,
     the states a parity automaton accepts on when they recur, and the states in every set
@@ -106,9 +116,7 @@ class ProductAgent:
     def initial_states(self) -> BDDNode:
         """``(x̂, q)`` with ``q`` an automaton state the run can start in at cell ``x̂``
         (after reading the cell's possible letters from the initial state), over x, q."""
-        ctx = self.ctx
-        first = ctx.restrict(self.delta, {self.q: self.automaton.initial})
-        return ctx.unprime(first, self.state)
+        return first_states(self.ctx, self.automaton, self.q, self.atoms)
 
     def initial_q(self, cell: Mapping[IntVar, int], point: Mapping[str, bool]) -> int:
         return self.automaton.step(self.automaton.initial, self.letter(cell, point))
