@@ -173,7 +173,7 @@ def test_layout_and_reordering_keep_the_controller(sequential, tmp_path):
             assert r["bdd_nodes"] != same["bdd_nodes"]  # the runs did use another order
         assert extra[0] in data["config"]["command"]
         assert (data["config"]["layout"], data["config"]["reordering"]) == (
-            ("interleaved", False) if extra[0] == "--layout" else ("agents", True))
+            ("interleaved", False) if extra[0] == "--layout" else (None, True))
 
 
 @pytest.mark.parametrize(("argv", "words"), [
@@ -320,3 +320,21 @@ def test_pool_workers_end_with_a_killed_parent():
         time.sleep(0.1)
     os.kill(worker, signal.SIGKILL)
     pytest.fail("the pool worker outlived its killed parent by 10 s")
+
+
+def test_sequential_method_per_condition_and_verified(tmp_path):
+    prefix = tmp_path / "seq"
+    rc, data = bench(prefix, PAPER2, "--methods", "sequential", "monolithic", "--conditions",
+                     "keep", "safe-set", "--verify", "--runs", "1", "--executor", "sequential",
+                     "--no-simulate")
+    assert rc == 0, data["runs"]
+    runs = data["runs"]
+    assert [(r["method"], r["condition"]) for r in runs] == [
+        ("sequential", "keep"), ("sequential", "safe-set"), ("monolithic", None)]
+    for r in runs:
+        assert r["status"] == "ok" and r["verified"] is True and r["time_verify"] > 0
+        assert (r["safety_size"] is None) == (r["method"] == "sequential")
+    assert data["config"]["verify"] and data["config"]["conditions"] == ["keep", "safe-set"]
+    table = prefix.with_name("seq.md").read_text()
+    assert "| sequential (safe-set) |" in table and "| monolithic |" in table
+    assert "--conditions keep safe-set" in data["config"]["command"]

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from mas_bdd.bench.grid import (
+    CONDITIONS,
     EXECUTORS,
     JOINT,
     LAYOUTS,
@@ -69,6 +70,9 @@ def add_bench_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
                    help="... one member per seed R (random-swap)")
     p.add_argument("--methods", nargs="+", choices=METHODS, default=list(JOINT),
                    help="methods (default: the joint ones, proposed and monolithic)")
+    p.add_argument("--conditions", nargs="+", choices=CONDITIONS, default=list(CONDITIONS[:1]),
+                   help="the sequential method's pair conditions, each a point of the sweep "
+                   "(default: keep)")
     p.add_argument("--gammas", type=_gamma, nargs="+", default=None, metavar="G",
                    help="values of the barrier's γ in (0, 1) (default: each spec's own)")
     p.add_argument("--etas", type=_eta, nargs="+", default=None, metavar="E",
@@ -94,12 +98,16 @@ def add_bench_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
                    "results/bench-<first spec>)")
     p.add_argument("--seed", type=_seed, default=0,
                    help="the simulation of run k uses seed SEED + k - 1 (default 0)")
-    p.add_argument("--layout", choices=LAYOUTS, default="agents",
-                   help="BDD variable order of every run (see `mas-bdd run --help`)")
+    p.add_argument("--layout", choices=LAYOUTS, default=None,
+                   help="BDD variable order of every run (default: each method's, see "
+                   "`mas-bdd run --help`)")
     p.add_argument("--reorder", action="store_true",
                    help="let CUDD reorder the BDD variables dynamically in every run")
     p.add_argument("--no-simulate", dest="simulate", action="store_false",
                    help="skip the closed-loop simulation")
+    p.add_argument("--verify", action="store_true",
+                   help="check every controller's closed loop exactly (`mas-bdd verify`), "
+                   "recording the verdict and its time")
     p.add_argument("--quiet", action="store_true",
                    help="no progress bar and no summary (errors only)")
     p.add_argument("--resume", action="store_true",
@@ -154,6 +162,8 @@ def _command(args: argparse.Namespace) -> str:
         if args.family_seeds:
             words += ["--family-seeds", *map(str, args.family_seeds)]
     words += ["--methods", *args.methods]
+    if "sequential" in args.methods:
+        words += ["--conditions", *args.conditions]
     if args.gammas:
         words += ["--gammas", *(f"{g:g}" for g in args.gammas)]
     if args.etas:
@@ -166,7 +176,7 @@ def _command(args: argparse.Namespace) -> str:
         words += ["--workers", str(args.workers)]
     if args.scheduler:
         words += ["--scheduler", args.scheduler]
-    if args.layout != "agents":
+    if args.layout is not None:
         words += ["--layout", args.layout]
     if args.reorder:
         words.append("--reorder")
@@ -174,6 +184,8 @@ def _command(args: argparse.Namespace) -> str:
         words += ["--seed", str(args.seed)]
     if not args.simulate:
         words.append("--no-simulate")
+    if args.verify:
+        words.append("--verify")
     if args.resume:
         words.append("--resume")
     return shlex.join(words)
@@ -190,7 +202,8 @@ def _config(args: argparse.Namespace, workers: int) -> dict[str, Any]:
             "layout": args.layout, "reordering": args.reorder,
             "timeout": args.timeout, "memory_gb": args.memory, "executor": args.executor,
             "workers": None if args.executor == "sequential" or args.scheduler else workers,
-            "scheduler": args.scheduler, "simulate": args.simulate, "seed": args.seed}
+            "scheduler": args.scheduler, "simulate": args.simulate, "seed": args.seed,
+            "conditions": list(dict.fromkeys(args.conditions)), "verify": args.verify}
 
 
 class _Bar:
@@ -208,9 +221,11 @@ class _Bar:
                         dynamic_ncols=True)
 
     def __call__(self, record: dict[str, Any]) -> None:
+        from mas_bdd.bench.records import label
+
         if self.bar is not None:
             eta = "" if record["eta"] is None else f" η={record['eta']:g}"
-            self.bar.set_postfix_str(f"{record['spec']} {record['method']}{eta} "
+            self.bar.set_postfix_str(f"{record['spec']} {label(record)}{eta} "
                                      f"γ={record['gamma']:g}: {record['status']}",
                                      refresh=False)
             self.bar.update(1)
@@ -220,14 +235,14 @@ class _Bar:
             self.bar.close()
 
 
-RESUME_KEYS = ("layout", "reordering", "timeout", "memory_gb", "simulate", "seed")
+RESUME_KEYS = ("layout", "reordering", "timeout", "memory_gb", "simulate", "seed", "verify")
 """What a resumed sweep must share with the one it continues: everything a run's record
 depends on besides its point (the executor and workers do not change a record)."""
 
 
 def _run_key(record: dict[str, Any] | Task) -> tuple:
     """A run's identity: its point and its number."""
-    keys = ("spec", "source", "method", "gamma", "eta", "agents", "run")
+    keys = ("spec", "source", "method", "condition", "gamma", "eta", "agents", "run")
     if isinstance(record, dict):
         return tuple(record[k] for k in keys)
     return tuple(getattr(record, k) for k in keys)
@@ -270,8 +285,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
         return _fail("--scheduler needs --executor dask")
     try:
         inputs = _inputs(args)
-        options = Options(args.layout, args.reorder, args.simulate, args.seed)
-        tasks = build_tasks(inputs, args.methods, args.gammas, args.runs, options, args.etas)
+        options = Options(args.layout, args.reorder, args.simulate, args.seed, args.verify)
+        tasks = build_tasks(inputs, args.methods, args.gammas, args.runs, options, args.etas,
+                            args.conditions)
     except BenchError as e:
         return _fail(str(e))
     prefix = Path(args.out) if args.out else Path("results") / f"bench-{inputs[0].name}"

@@ -15,6 +15,7 @@ from pathlib import Path
 
 METHODS = ("proposed", "monolithic", "sequential")
 JOINT = METHODS[:2]  # the methods that solve one game over all agents
+CONDITIONS = ("keep", "safe-set")  # the sequential method's, mas_bdd.mas.Condition
 EXECUTORS = ("sequential", "process", "dask")  # mas_bdd.bench.executors
 
 
@@ -36,19 +37,21 @@ class Input:
 
 @dataclass(frozen=True)
 class Options:
-    """What every run of a sweep shares besides its point: BDD variable order, dynamic
-    reordering, simulation and its first seed."""
+    """What every run of a sweep shares besides its point: BDD variable order (None: each
+    method's default), dynamic reordering, simulation and its first seed, and whether the
+    closed loop is verified (:func:`mas_bdd.mas.verify`)."""
 
-    layout: str = "agents"
+    layout: str | None = None
     reordering: bool = False
     simulate: bool = True
     seed: int = 0
+    verify: bool = False
 
 
 @dataclass(frozen=True)
 class Task:
-    """One run: a method on an input at one (η, γ); ``run`` counts from 1; ``eta`` None
-    is the spec's own cell width."""
+    """One run: a method (for the sequential one, with a condition) on an input at one
+    (η, γ); ``run`` counts from 1; ``eta`` None is the spec's own cell width."""
 
     index: int  # position in the execution order
     order: tuple[int, int, int, int, int]  # (input, η, γ, method, run): the records' order
@@ -57,14 +60,16 @@ class Task:
     path: str | None
     text: str
     method: str
+    condition: str | None  # the sequential method's; None for the joint ones
     gamma: float
     eta: float | None
     agents: int
     run: int
-    layout: str
+    layout: str | None
     reordering: bool
     simulate: bool
     seed: int  # the simulation's seed
+    verify: bool
 
 
 def _load(path: str | Path, source: str, text: str, generated: bool) -> Input:
@@ -148,10 +153,11 @@ LAYOUTS = ("agents", "interleaved")
 
 def build_tasks(inputs: Sequence[Input], methods: Sequence[str],
                 gammas: Sequence[float] | None, runs: int, options: Options = Options(),
-                etas: Sequence[float] | None = None) -> list[Task]:
-    """Every (input, η, γ, method, run), run by run; ``gammas`` None: each spec's own γ,
-    ``etas`` None: each spec's own cells.  Run k simulates with seed
-    ``options.seed + k − 1``."""
+                etas: Sequence[float] | None = None,
+                conditions: Sequence[str] = CONDITIONS[:1]) -> list[Task]:
+    """Every (input, η, γ, method, run), run by run, the sequential method once per
+    condition; ``gammas`` None: each spec's own γ, ``etas`` None: each spec's own cells.
+    Run k simulates with seed ``options.seed + k − 1``."""
     if runs < 1:
         raise BenchError(f"the number of runs must be at least 1, got {runs}")
     unknown = [m for m in methods if m not in METHODS]
@@ -159,19 +165,25 @@ def build_tasks(inputs: Sequence[Input], methods: Sequence[str],
         raise BenchError(f"unknown method {unknown[0]!r}; known methods: {', '.join(METHODS)}")
     if not inputs:
         raise BenchError("nothing to run: give at least one SPEC file or --family")
-    if options.layout not in LAYOUTS:
+    if options.layout is not None and options.layout not in LAYOUTS:
         raise BenchError(f"unknown layout {options.layout!r}; known: {', '.join(LAYOUTS)}")
+    odd = [c for c in conditions if c not in CONDITIONS]
+    if odd or not conditions:
+        raise BenchError(f"unknown condition {odd[0] if odd else None!r}; known: "
+                         f"{', '.join(CONDITIONS)}")
     grid = _gammas(gammas)
     widths = _etas(inputs, etas)
-    methods = list(dict.fromkeys(methods))
+    variants = [(m, c) for m in dict.fromkeys(methods)
+                for c in (dict.fromkeys(conditions) if m == "sequential" else [None])]
     tasks: list[Task] = []
     for run in range(1, runs + 1):
         for i, inp in enumerate(inputs):
             for h, e in enumerate(widths):
                 for j, g in enumerate(grid if grid is not None else [inp.gamma]):
-                    for k, m in enumerate(methods):
+                    for k, (m, c) in enumerate(variants):
                         tasks.append(Task(len(tasks), (i, h, j, k, run), inp.name, inp.source,
-                                          inp.path, inp.text, m, g, e, inp.agents, run,
+                                          inp.path, inp.text, m, c, g, e, inp.agents, run,
                                           options.layout, options.reordering,
-                                          options.simulate, options.seed + run - 1))
+                                          options.simulate, options.seed + run - 1,
+                                          options.verify))
     return tasks

@@ -98,7 +98,8 @@ def _env() -> dict[str, str]:
 
 def base_record(task: Task) -> dict[str, Any]:
     return {"spec": task.spec, "source": task.source, "method": task.method,
-            "gamma": task.gamma, "eta": task.eta, "agents": task.agents, "run": task.run}
+            "condition": task.condition, "gamma": task.gamma, "eta": task.eta,
+            "agents": task.agents, "run": task.run}
 
 
 def run_isolated(task: Task, limits: Limits) -> dict[str, Any]:

@@ -15,13 +15,17 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from mas_bdd.bench.records import label as method_label
 from mas_bdd.sim.figures import available, figure, save, styled
 
 
 def _by(rows: list[dict[str, Any]], *keys: str) -> dict[tuple, list[dict[str, Any]]]:
+    """Rows grouped by ``keys``; the key "method" is the method as tables name it
+    (:func:`~mas_bdd.bench.records.label`: with the sequential method's condition)."""
     out: dict[tuple, list[dict[str, Any]]] = {}
     for r in rows:
-        out.setdefault(tuple(r[k] for k in keys), []).append(r)
+        out.setdefault(tuple(method_label(r) if k == "method" else r[k] for k in keys),
+                       []).append(r)
     return out
 
 

@@ -11,7 +11,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from mas_bdd.bench.records import FIELDS, FINISHED
+from mas_bdd.bench.records import FIELDS, FINISHED, label
 from mas_bdd.files import write_text
 from mas_bdd.mas import STEPS
 
@@ -56,20 +56,21 @@ def _status(row: dict[str, Any]) -> str:
 
 HEAD = ("spec", "agents", "method", "γ", "η", "runs", "status", "total (s)", *STEPS, "size",
         "domain", "BDD nodes", "Ĉ_S size", "largest iterate", "peak live nodes", "peak RSS (MiB)",
-        "min dist", "all reached")
+        "min dist", "all reached", "verified", "verify (s)")
 
 
 def _cells(row: dict[str, Any]) -> list[str]:
-    reached = {None: "–", True: "yes", False: "no"}[row["all_reached"]]
+    yes = {None: "–", True: "yes", False: "no"}
     counts = [_num(row[k], ",") for k in ("size", "domain", "bdd_nodes", "safety_size")]
     if row["counts_vary"]:
         counts[0] += " (varies)"
     eta = "spec" if row["eta"] is None else f"{row['eta']:g}"
-    return [row["spec"], str(row["agents"]), row["method"], f"{row['gamma']:g}", eta,
+    return [row["spec"], str(row["agents"]), label(row), f"{row['gamma']:g}", eta,
             str(row["runs"]), _status(row), _num(row["time_total"], ".3f"),
             *(_num(row[f"time_{s}"], ".3f") for s in STEPS), *counts,
             _num(row["peak_iterate_nodes"], ","), _num(row["peak_live_nodes"], ",.0f"),
-            _num(row["peak_rss_mb"], ".0f"), _num(row["min_distance"], "g"), reached]
+            _num(row["peak_rss_mb"], ".0f"), _num(row["min_distance"], "g"),
+            yes[row["all_reached"]], yes[row["verified"]], _num(row["time_verify"], ".3f")]
 
 
 def handled(rows: list[dict[str, Any]]) -> dict[tuple[str, str], int | None]:
@@ -78,7 +79,7 @@ def handled(rows: list[dict[str, Any]]) -> dict[tuple[str, str], int | None]:
     seen: dict[tuple[str, str], set[int]] = {}
     done: dict[tuple[str, str], int] = {}
     for r in rows:
-        key = (r["source"], r["method"])
+        key = (r["source"], label(r))
         seen.setdefault(key, set()).add(r["agents"])
         if r["status"] in FINISHED:
             done[key] = max(done.get(key, 0), r["agents"])
@@ -96,7 +97,7 @@ def markdown(data: dict[str, Any], title: str) -> str:
         where = f"{cfg['executor']} executor, {cfg['workers']} worker(s)"
     sim = (f"min dist and all reached: closed-loop simulation (seed {cfg['seed']} + run − 1)"
            if cfg["simulate"] else "no simulation")
-    order = f"BDD variable order {cfg['layout']}" + (
+    order = f"BDD variable order {cfg['layout'] or 'each method’s default'}" + (
         ", dynamic reordering" if cfg["reordering"] else "")
     lines = [
         f"# {title}", "",

@@ -94,7 +94,7 @@ def execute(task: dict[str, Any], tracker: Tracker, memory: int | None = None
     library reports the step it ran out of memory in."""
     from mas_bdd.io import load_spec, spec_error
     from mas_bdd.io.results import domain_cells
-    from mas_bdd.mas import STEPS, ProblemError, synthesize
+    from mas_bdd.mas import STEPS, ProblemError, synthesize, verify
     from mas_bdd.sim import simulate
     from mas_bdd.sim.refined import RefinedController
 
@@ -107,8 +107,8 @@ def execute(task: dict[str, Any], tracker: Tracker, memory: int | None = None
         cap = None if memory is None else int(memory * BDD_SHARE)
         try:
             result = synthesize(problem, task["method"], layout=task["layout"],
-                                progress=tracker, max_memory=cap,
-                                reordering=task["reordering"])
+                                condition=task["condition"] or "keep", progress=tracker,
+                                max_memory=cap, reordering=task["reordering"])
         except ProblemError as e:
             shown = task["path"] or f"{task['source']} --agents {task['agents']}"
             return {**out, "status": "error", "step": tracker.step,
@@ -135,6 +135,10 @@ def execute(task: dict[str, Any], tracker: Tracker, memory: int | None = None
         out["time_simulate"] = time.perf_counter() - t
         out["min_distance"] = None if sim.min_distance == float("inf") else sim.min_distance
         out["all_reached"] = all(sim.reached.values())
+    if task["verify"]:
+        tracker.enter("verify")
+        v = verify(result)
+        out.update(verified=v.verified, time_verify=v.seconds)
     return out
 
 
