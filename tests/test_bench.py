@@ -338,3 +338,15 @@ def test_sequential_method_per_condition_and_verified(tmp_path):
     table = prefix.with_name("seq.md").read_text()
     assert "| sequential (safe-set) |" in table and "| monolithic |" in table
     assert "--conditions keep safe-set" in data["config"]["command"]
+
+
+def test_stop_at_cap_skips_more_agents(tmp_path):
+    prefix = tmp_path / "capped"
+    rc, data = bench(prefix, "--family", "ring-swap", "--agents", "2", "3", "--methods",
+                     "monolithic", "--timeout", "0.3", "--stop-at-cap", "--executor",
+                     "sequential", "--runs", "1", "--no-simulate")
+    assert rc == 0
+    assert [(r["agents"], r["status"]) for r in data["runs"]] == [(2, "timeout"), (3, "skipped")]
+    assert "2 agents" in data["runs"][1]["message"]
+    assert main(["bench", "--family", "ring-swap", "--agents", "2", "--stop-at-cap",
+                 "--out", str(tmp_path / "x"), "--quiet"]) == 2  # needs the sequential executor

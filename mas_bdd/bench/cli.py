@@ -105,6 +105,9 @@ def add_bench_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
                    help="let CUDD reorder the BDD variables dynamically in every run")
     p.add_argument("--no-simulate", dest="simulate", action="store_false",
                    help="skip the closed-loop simulation")
+    p.add_argument("--stop-at-cap", action="store_true",
+                   help="with --executor sequential: a point that reaches the time or "
+                   "memory cap is not run with more agents (recorded as skipped)")
     p.add_argument("--verify", action="store_true",
                    help="check every controller's closed loop exactly (`mas-bdd verify`), "
                    "recording the verdict and its time")
@@ -186,6 +189,8 @@ def _command(args: argparse.Namespace) -> str:
         words.append("--no-simulate")
     if args.verify:
         words.append("--verify")
+    if args.stop_at_cap:
+        words.append("--stop-at-cap")
     if args.resume:
         words.append("--resume")
     return shlex.join(words)
@@ -203,7 +208,8 @@ def _config(args: argparse.Namespace, workers: int) -> dict[str, Any]:
             "timeout": args.timeout, "memory_gb": args.memory, "executor": args.executor,
             "workers": None if args.executor == "sequential" or args.scheduler else workers,
             "scheduler": args.scheduler, "simulate": args.simulate, "seed": args.seed,
-            "conditions": list(dict.fromkeys(args.conditions)), "verify": args.verify}
+            "conditions": list(dict.fromkeys(args.conditions)), "verify": args.verify,
+            "stop_at_cap": args.stop_at_cap}
 
 
 class _Bar:
@@ -235,7 +241,8 @@ class _Bar:
             self.bar.close()
 
 
-RESUME_KEYS = ("layout", "reordering", "timeout", "memory_gb", "simulate", "seed", "verify")
+RESUME_KEYS = ("layout", "reordering", "timeout", "memory_gb", "simulate", "seed", "verify",
+               "stop_at_cap")
 """What a resumed sweep must share with the one it continues: everything a run's record
 depends on besides its point (the executor and workers do not change a record)."""
 
@@ -283,6 +290,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     if args.scheduler and args.executor != "dask":
         return _fail("--scheduler needs --executor dask")
+    if args.stop_at_cap and args.executor != "sequential":
+        return _fail("--stop-at-cap needs --executor sequential (runs in order)")
     try:
         inputs = _inputs(args)
         options = Options(args.layout, args.reorder, args.simulate, args.seed, args.verify)
@@ -311,7 +320,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         runs = sorted(kept.values(), key=lambda r: order.get(_run_key(r), (len(order),)))
         return {"machine": machine, "config": config, "runs": runs, "medians": medians(runs)}
 
-    limits = Limits(args.timeout, args.memory)
+    limits = Limits(args.timeout, args.memory, args.stop_at_cap)
 
     def finished(record: dict[str, Any]) -> None:
         bar(record)

@@ -57,10 +57,29 @@ def _collect(tasks: Sequence[Task], finished: Iterator[tuple[Task, Record]],
     return [complete(out[t.index]) for t in sorted(tasks, key=lambda t: t.order)]
 
 
+CAPPED = ("timeout", "out-of-memory")
+
+
 def _sequential() -> Run:
     def run(tasks: Sequence[Task], limits: Limits, on_done: Done | None = None):
-        return _collect(tasks, ((t, run_isolated(t, limits)) for t in tasks), on_done)
+        return _collect(tasks, _one_by_one(tasks, limits), on_done)
     return run
+
+
+def _one_by_one(tasks: Sequence[Task], limits: Limits) -> Iterator[tuple[Task, Record]]:
+    """The tasks run in order; with ``limits.stop_at_cap`` a point (source, method,
+    condition, η, γ) of a round that reached a cap is skipped with more agents."""
+    capped: dict[tuple, int] = {}
+    for t in tasks:
+        key = (t.run, t.source, t.method, t.condition, t.eta, t.gamma)
+        if limits.stop_at_cap and key in capped and t.agents > capped[key]:
+            yield t, {**base_record(t), "status": "skipped", "step": None,
+                      "message": f"not run: a cap stopped this point at {capped[key]} agents"}
+            continue
+        record = run_isolated(t, limits)
+        if record["status"] in CAPPED:
+            capped[key] = min(capped.get(key, t.agents), t.agents)
+        yield t, record
 
 
 def _pool(stack: ExitStack, workers: int) -> Run:

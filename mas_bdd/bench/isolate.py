@@ -30,10 +30,13 @@ GIB = 2**30
 
 @dataclass(frozen=True)
 class Limits:
-    """Caps per run: wall-clock seconds (the child's whole life) and GiB of memory."""
+    """Caps per run: wall-clock seconds (the child's whole life) and GiB of memory; with
+    ``stop_at_cap``, a point that reaches a cap at N agents is not run again with more
+    agents in that round (its record says "skipped")."""
 
     timeout: float = 900.0
     memory_gb: float | None = None
+    stop_at_cap: bool = False
 
     @property
     def memory_bytes(self) -> int | None:

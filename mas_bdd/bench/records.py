@@ -23,7 +23,7 @@ from typing import Any
 
 from mas_bdd.mas import STEPS
 
-STATUSES = ("ok", "unrealisable", "timeout", "out-of-memory", "error")
+STATUSES = ("ok", "unrealisable", "timeout", "out-of-memory", "error", "skipped")
 POINT = ("spec", "source", "method", "condition", "gamma", "eta", "agents")
 TIME_FIELDS = tuple(f"time_{s}" for s in (*STEPS, "total"))
 FIELDS = (*POINT, "run", "status", "step", "message", *TIME_FIELDS, "time_simulate", "size",
