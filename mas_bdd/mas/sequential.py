@@ -45,10 +45,6 @@ from mas_bdd.synthesis import (
     safety,
 )
 
-ENUMERATE = 64
-"""A committed agent's moves at one step up to this many are taken one by one (cofactors
-of the barrier terms, cached), more at once (one quantification per distance)."""
-
 MAX_CLOCK = 1 << 14
 """Longest schedule (prefix + period) of a tube or a clock: a closed loop that does not
 repeat within it is refused rather than unrolled further."""
@@ -72,10 +68,6 @@ class Schedule:
     def index(self, t: int) -> int:
         """The step of the schedule that global time ``t`` is at."""
         return t if t < self.length else self.prefix + (t - self.prefix) % self.period
-
-    def covers(self, other: Schedule) -> bool:
-        """Whether every step of this schedule is at one step of ``other``."""
-        return self.prefix >= other.prefix and self.period % other.period == 0
 
 
 def common(schedules: Sequence[Schedule]) -> Schedule:
@@ -184,8 +176,6 @@ class Planner:
     _pairs: dict[tuple[int, int], PairGeometry] = field(init=False, default_factory=dict)
     _free: dict[int, Plan | None] = field(init=False, default_factory=dict)
     _keep_terms: dict[tuple[int, int], list[tuple[BDDNode, BDDNode]]] = field(
-        init=False, default_factory=dict)
-    _bad_move: dict[tuple[int, int, tuple[int, ...]], BDDNode] = field(
         init=False, default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -333,43 +323,15 @@ class Planner:
 
     def _keep(self, k: int, related: Sequence[Plan], clock: TimeVar) -> BDDNode:
         """(τ, x_k, u_k) whose successors all meet the CBF condition against every move
-        of every related agent at τ."""
+        of every related agent at τ: per distance level, the moves at every τ at once."""
         ctx = self.ctx
         bad = ctx.false
         for p in related:
-            steps: dict[int, BDDNode] = {}  # a step of p's schedule -> its bad (x_k, u_k)
-
-            def at(s: int, p: Plan = p, steps: dict[int, BDDNode] = steps) -> BDDNode:
-                i = p.schedule.index(s)
-                if i not in steps:
-                    steps[i] = self._bad_inputs(p.index, k, p.moves[i])
-                return steps[i]
-
-            bad |= clock.spread(ctx, at)
+            mj = self.products[p.index].model
+            moves = clock.spread(ctx, lambda s, p=p: p.at(s, p.moves))
+            for equal, close in self.keep_terms(p.index, k):
+                bad |= ctx.and_exists(moves & equal, close, [*mj.x, *mj.x_post])
         return ~bad
-
-    def _bad_inputs(self, j: int, k: int, moves: BDDNode) -> BDDNode:
-        """(x_k, u_k) with a successor that breaks the CBF condition against one of
-        agent j's ``moves`` (x_j, x_j'): move by move when they are few (each one's
-        terms are cofactors), else quantified at once."""
-        ctx, mj = self.ctx, self.products[j].model
-        both = [*mj.x, *mj.x_post]
-        out = ctx.false
-        if ctx.count(moves, both) > ENUMERATE:
-            for equal, close in self.keep_terms(j, k):
-                out |= ctx.and_exists(moves & equal, close, both)
-            return out
-        for values in ctx.values(moves, both):
-            key = (j, k, values)
-            if key not in self._bad_move:
-                cell = dict(zip(mj.x, values, strict=False))
-                succ = dict(zip(mj.x_post, values[len(mj.x):], strict=True))
-                found = ctx.false
-                for equal, close in self.keep_terms(j, k):
-                    found |= ctx.restrict(equal, cell) & ctx.restrict(close, succ)
-                self._bad_move[key] = found
-            out |= self._bad_move[key]
-        return out
 
     def keep_terms(self, j: int, k: int) -> list[tuple[BDDNode, BDDNode]]:
         """Per centre distance v inside Ŝ_jk: ``[N(x_j, x_k) = v]`` and the (x_k, u_k,
