@@ -99,11 +99,12 @@ def test_ltl_syntax_error_shows_the_position(capsys, tmp_path):
 
 
 def test_spot_style_gf_is_read_as_operators(capsys, tmp_path):
-    # `GF t1` reads as `G F t1` (as in Spot); `GFt1` glued is ambiguous, a syntax error
-    assert run(capsys, "translate", "GF t1 | FG t3") == run(capsys, "translate",
-                                                            "G F t1 | F G t3")
-    msg = input_error(capsys, tmp_path, (TASK1, 'task = "GFt1"'), caret=True)
-    assert "field 'agents[0].task': LTL syntax error" in msg
+    # `GF t1` and `GFt1` read as `G F t1` (as in Spot); a bad bound is a syntax error
+    assert run(capsys, "translate", "GFt1 | FG t3") == run(capsys, "translate",
+                                                           "G F t1 | F G t3")
+    msg = input_error(capsys, tmp_path, (TASK1, 'task = "F t1 & G[3..2] t1"'), caret=True)
+    assert "field 'agents[0].task': LTL syntax error at line 1, column 8" in msg
+    assert "lower bound 3 is above the upper bound 2" in msg
 
 
 def test_toml_syntax_error_names_the_line(capsys, tmp_path):

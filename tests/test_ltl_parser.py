@@ -227,10 +227,10 @@ def test_syntax_error_caret_follows_tabs():
         ("(a))", 1, 4, "unexpected ')'"),
         ("a $ b", 1, 3, "unexpected character '$'"),
         ('""', 1, 1, "empty atom"),
-        ('"open', 1, 1, "unexpected character"),
-        ("GFa", 1, 1, "Spot reads it as `G F a`"),
-        ("a & Fb", 1, 5, '"Fb"'),
+        ('"open', 1, 1, "unclosed double quote"),
         ("10", 1, 2, "unexpected '0'"),
+        ("a xorb", 1, 3, "unexpected 'xorb'"),
+        ("true Ub", 1, 6, "unexpected 'Ub'"),
     ],
 )
 def test_syntax_errors(text, line, column, words):
@@ -251,20 +251,83 @@ def test_syntax_error_is_a_value_error_and_picklable():
 @pytest.mark.parametrize(("text", "expected"), [
     ("GF a", "G F a"), ("FG(a | b)", "F G (a | b)"), ("XXF !a", "X X F !a"),
     ("GF a & GF b", "(G F a) & (G F b)"), ("a U GF b", "a U (G F b)"),
+    # Spot's prefix rule: F, G, X not followed by a digit is an operator
+    ("GFa", "G F a"), ("Fb", "F b"), ("Xc", "X c"), ("G!(a | b)", "G !(a | b)"),
+    ("Fab", "F ab"), ("FGXa1", "F G X a1"), ("F1", '"F1"'), ("GX0b", "G \"X0b\""),
+    ("FALSE", "false"), ("Ftrue", "F true"), ("Falsey", "false & y"),
+    # after an operand a word starting with U, R, V, W, M is that operator
+    ("a Ub", "a U b"), ("(a)Rb", "a R b"), ("a Vb", "a R b"), ("a W1", "a W true"),
+    ("a UFb", "a U F b"), ("aUb", '"aUb"'), ("Ub U Ma", '"Ub" U "Ma"'),
+    # other spellings Spot reads
+    ("~a * b + c", "!a & b | c"), ("a /\\ b \\/ c", "a & b | c"), ("a --> b", "a -> b"),
+    ("a <--> b", "a <-> b"), ("()a", "X a"), ("X[]a", "X G a"), ("X[!]a", "X a"),
+    ("¬a ∧ □◇b → ○c", "!a & G F b -> X c"),
+    ("a | b * c", "a | (b & c)"), ("a * b U c", "a & (b U c)"),
 ])
-def test_standalone_operator_runs_read_as_in_spot(text, expected):
+def test_words_read_as_in_spot(text, expected):
+    if "Falsey" in text:  # `False` then `y`: two operands
+        with pytest.raises(LTLSyntaxError, match="unexpected 'y'"):
+            parse(text)
+        return
     assert parse(text) == parse(expected)
 
 
-def test_depth_limit_is_what_the_translator_takes():
-    from mas_bdd.ltl.parser import MAX_DEPTH, _depth
-    from mas_bdd.translate import translate
+@pytest.mark.parametrize(("text", "expected"), [
+    ("X[3] a", "X X X a"), ("X[0] a", "a"), ("X [2] a", "X X a"),
+    ("F[2..4] a", "X X (a | X (a | X a))"), ("G[2..4] a", "X X (a & X (a & X a))"),
+    ("F[0..0] a", "a"), ("F[1,2] a", "X(a | X a)"), ("G[1:2] a", "X(a & X a)"),
+    ("F[1 to 2] a", "X(a | X a)"), ("F[2..] a", "X X F a"), ("G[2..] a", "X X G a"),
+    ("F[2..$] a", "X X F a"), ("G[1..inf] a", "X G a"), ("F[1..2!] a", "X(a | X a)"),
+    # bounded operators take the precedence of F, G and X
+    ("F[1..2] a U b", "(X(a | X a)) U b"), ("!X[2] a & b", "(!X X a) & b"),
+    ("G[0..1] F[1..] a", "G[0..1](X F a)"),
+])
+def test_bounded_operators_expand_as_in_spot(text, expected):
+    assert parse(text) == parse(expected)
 
-    def chain(n: int) -> str:
-        return " & ".join(f"(X a{i % 4})" for i in range(n))
 
-    deepest = parse(chain(MAX_DEPTH - 1))
-    assert _depth(deepest) == MAX_DEPTH
-    assert translate(deepest).num_states == 4  # no RecursionError at the limit
-    with pytest.raises(LTLSyntaxError, match=f"nested {MAX_DEPTH + 1} levels deep"):
-        parse(chain(MAX_DEPTH))
+@pytest.mark.parametrize(("text", "column", "words"), [
+    ("F[3..2] a", 1, "lower bound 3 is above the upper bound 2"),
+    ("a & G[-1..2] a", 7, "whole number from 0 to 1000, found '-'"),
+    ("X[1001] a", 3, "over 1000"),
+    ("F[2..1001] a", 6, "over 1000"),
+    ("F[2] a", 1, "takes two bounds"),
+    ("X[1..2] a", 4, "one bound"),
+    ("G[1..2 a", 8, "expected ']'"),
+    ("{a;b}[]-> c", 1, "SEREs are not supported (LTL only)"),
+    ("a & {a;b}", 5, "SEREs are not supported (LTL only)"),
+    ("a[*2] U b", 2, "SEREs are not supported (LTL only)"),
+    ("G(a |-> b)", 5, "SEREs are not supported (LTL only)"),
+    ("G(a ##1 b)", 5, "SEREs are not supported (LTL only)"),
+    ("first_match(a)", 1, "SEREs are not supported (LTL only)"),
+    ("F[*2] a", 2, "SEREs are not supported (LTL only)"),
+])
+def test_bad_bounds_and_seres_name_the_column(text, column, words):
+    e = _error(text)
+    assert (e.line, e.column) == (1, column)
+    assert words in e.message
+
+
+def test_chains_take_no_nesting_level():
+    from mas_bdd.ltl.parser import MAX_DEPTH
+
+    walls = " | ".join(f"o{i}" for i in range(1000))
+    f = parse(f"G !({walls}) & F t")
+    assert len(f.atoms()) == 1001
+    assert parse(str(f)) == f
+    assert parse("X" * 5000 + " a").size() == 5001
+    nested = "a"
+    for _ in range(MAX_DEPTH):
+        nested = f"G(a & {nested})"
+    parse(nested)
+    with pytest.raises(LTLSyntaxError, match=f"more than {MAX_DEPTH} levels"):
+        parse(f"({nested})")
+
+
+def test_equal_formulas_are_one_object():
+    f = parse("G(a -> F b)")
+    assert f is parse("[](a => <>b)")
+    assert f is always(implies(a, eventually(ap("b"))))
+    import pickle
+
+    assert pickle.loads(pickle.dumps(f)) is f

@@ -28,7 +28,7 @@ from .hierarchy import (
     is_syntactically_safe,
 )
 from .parser import parse
-from .rewrite import Polarity, ap_polarities, nnf, simplify
+from .rewrite import Polarity, ap_polarities, balance, height, nnf, simplify
 from .semantics import holds_on_lasso
 
 __all__ = [
@@ -42,10 +42,12 @@ __all__ = [
     "always",
     "ap",
     "ap_polarities",
+    "balance",
     "conj",
     "disj",
     "equiv",
     "eventually",
+    "height",
     "holds_on_lasso",
     "implies",
     "is_safety_cosafety_combination",

@@ -1,8 +1,10 @@
-"""The LTL formula AST: an immutable, hashable node with Spot-syntax printing."""
+"""The LTL formula AST: an immutable, hashable, hash-consed node with Spot-syntax printing."""
 
 from __future__ import annotations
 
 import re
+import threading
+import weakref
 from enum import Enum
 
 
@@ -38,7 +40,7 @@ TEMPORAL = frozenset({Op.X, Op.F, Op.G, Op.U, Op.R, Op.W, Op.M})
 _ARITY = {op: 1 if op in UNARY else 2 if op in BINARY else 0 for op in Op}
 _set = object.__setattr__  # Formula blocks its own __setattr__
 
-# Binding strength for printing, mirroring the grammar in ltl.lark.
+# Binding strength for printing, as in the parser (`parser._LEVEL`).
 _LEVEL = {
     Op.IMPLIES: 0, Op.EQUIV: 0, Op.OR: 1, Op.XOR: 2, Op.AND: 3,
     Op.U: 4, Op.R: 4, Op.W: 4, Op.M: 4,
@@ -50,7 +52,7 @@ _RIGHT_ASSOC = frozenset({Op.IMPLIES, Op.EQUIV, Op.U, Op.R, Op.W, Op.M})
 _BARE_ATOM = re.compile(r"[A-Za-z_][A-Za-z0-9_.]*\Z")
 # Spot reads a leading F, G or X not followed by a digit as an operator (`Fa` is `F a`).
 _SPOT_PREFIX = re.compile(r"[FGX][^0-9]")
-_RESERVED = frozenset({"F", "G", "X", "U", "R", "V", "W", "M", "xor"})
+_RESERVED = frozenset({"F", "G", "X", "U", "R", "V", "W", "M", "xor", "first_match"})
 
 
 def needs_quotes(name: str) -> bool:
@@ -66,17 +68,23 @@ def needs_quotes(name: str) -> bool:
 class Formula:
     """An LTL formula node: `op`, its `args` (sub-formulas) and, for atoms, a `name`.
 
-    Instances are immutable and hashable (the hash is cached), so they can key dicts.
-    Build them with the helpers below (`ap`, `conj`, `until`, ...) or with `parse`.
+    Instances are immutable and hash-consed: building a node equal to a live one returns
+    that one, so equal formulas are the same object, and comparing or hashing one is
+    constant time however deep it is. Build them with the helpers below (`ap`, `conj`,
+    `until`, ...) or with `parse`.
     """
 
-    __slots__ = ("op", "args", "name", "_hash")
+    __slots__ = ("op", "args", "name", "_hash", "__weakref__")
     op: Op
     args: tuple[Formula, ...]
     name: str
 
-    def __init__(self, op: Op, args: tuple[Formula, ...] = (), name: str = "") -> None:
+    def __new__(cls, op: Op, args: tuple[Formula, ...] = (), name: str = "") -> Formula:
         args = tuple(args)
+        key = (op, name, *map(id, args))  # ids of live nodes: the node keeps its args alive
+        got = _TABLE.get(key)
+        if got is not None:
+            return got
         if len(args) != _ARITY[op]:
             raise _arity_error(op, args)
         for a in args:  # a loop: much cheaper than all() over a generator for <= 2 args
@@ -84,10 +92,13 @@ class Formula:
                 raise _arity_error(op, args)
         if (op is Op.AP) != bool(name):
             raise ValueError("an atom needs a non-empty name; other nodes take none")
+        self = object.__new__(cls)
         _set(self, "op", op)
         _set(self, "args", args)
         _set(self, "name", name)
-        _set(self, "_hash", hash((op, args, name)))
+        _set(self, "_hash", hash((op, name, *(a._hash for a in args))))
+        with _LOCK:  # two threads building the same node keep one
+            return _TABLE.setdefault(key, self)
 
     def __setattr__(self, key: str, value: object) -> None:
         raise AttributeError("Formula is immutable")
@@ -96,16 +107,9 @@ class Formula:
         return self._hash
 
     def __eq__(self, other: object) -> bool:
-        if self is other:
-            return True
-        if not isinstance(other, Formula):
-            return NotImplemented
-        return (
-            self._hash == other._hash
-            and self.op is other.op
-            and self.name == other.name
-            and self.args == other.args
-        )
+        if isinstance(other, Formula):
+            return self is other  # hash-consed
+        return NotImplemented
 
     def __reduce__(self):
         return (Formula, (self.op, self.args, self.name))
@@ -118,13 +122,36 @@ class Formula:
 
     def atoms(self) -> frozenset[str]:
         """Names of the atomic propositions occurring in the formula."""
-        if self.op is Op.AP:
-            return frozenset((self.name,))
-        return frozenset().union(*(a.atoms() for a in self.args))
+        return frozenset(g.name for g in self.subformulas() if g.op is Op.AP)
 
     def size(self) -> int:
-        """Number of nodes of the syntax tree."""
-        return 1 + sum(a.size() for a in self.args)
+        """Number of nodes of the syntax tree (shared subformulas counted each time)."""
+        count: dict[Formula, int] = {}
+        for g in self.subformulas():
+            count[g] = 1 + sum(count[a] for a in g.args)
+        return count[self]
+
+    def subformulas(self) -> list[Formula]:
+        """The distinct subformulas, each after its own subformulas, the formula last
+        (iterative: formulas may be deep)."""
+        out: list[Formula] = []
+        done: set[Formula] = set()
+        stack: list[tuple[Formula, bool]] = [(self, False)]
+        while stack:
+            g, expanded = stack.pop()
+            if g in done:
+                continue
+            if expanded:
+                done.add(g)
+                out.append(g)
+            else:
+                stack.append((g, True))
+                stack.extend((a, False) for a in reversed(g.args) if a not in done)
+        return out
+
+
+_TABLE: weakref.WeakValueDictionary = weakref.WeakValueDictionary()
+_LOCK = threading.Lock()
 
 
 def _arity_error(op: Op, args: tuple) -> ValueError:
@@ -132,26 +159,35 @@ def _arity_error(op: Op, args: tuple) -> ValueError:
 
 
 def _print(f: Formula) -> str:
-    if f.op is Op.AP:
-        if needs_quotes(f.name):
-            return '"' + f.name.replace("\\", "\\\\").replace('"', '\\"') + '"'
-        return f.name
-    if f.op in CONSTANTS:
-        return f.op.value
-    level = _LEVEL[f.op]
-    if f.op in UNARY:
-        child = _wrap(f.args[0], _LEVEL[f.args[0].op] < level)
-        sep = "" if f.op is Op.NOT or child.startswith("(") else " "
-        return f"{f.op.value}{sep}{child}"
-    left, right = f.args
-    right_assoc = f.op in _RIGHT_ASSOC
-    lpar = _LEVEL[left.op] < level or (_LEVEL[left.op] == level and right_assoc)
-    rpar = _LEVEL[right.op] < level or (_LEVEL[right.op] == level and not right_assoc)
-    return f"{_wrap(left, lpar)} {f.op.value} {_wrap(right, rpar)}"
-
-
-def _wrap(f: Formula, parens: bool) -> str:
-    return f"({f})" if parens else str(f)
+    """Spot syntax with the fewest parentheses; an explicit stack, as formulas may be deep."""
+    out: list[str] = []
+    stack: list[Formula | str] = [f]
+    while stack:
+        g = stack.pop()
+        if isinstance(g, str):
+            out.append(g)
+        elif g.op is Op.AP:
+            if needs_quotes(g.name):
+                out.append('"' + g.name.replace("\\", "\\\\").replace('"', '\\"') + '"')
+            else:
+                out.append(g.name)
+        elif g.op in CONSTANTS:
+            out.append(g.op.value)
+        elif g.op in UNARY:
+            child = g.args[0]
+            parens = _LEVEL[child.op] < _LEVEL[g.op]
+            out.append(g.op.value + ("" if g.op is Op.NOT or parens else " "))
+            stack.extend((")", child, "(") if parens else (child,))
+        else:
+            level = _LEVEL[g.op]
+            left, right = g.args
+            right_assoc = g.op in _RIGHT_ASSOC
+            lpar = _LEVEL[left.op] < level or (_LEVEL[left.op] == level and right_assoc)
+            rpar = _LEVEL[right.op] < level or (_LEVEL[right.op] == level and not right_assoc)
+            stack.extend((")", right, "(") if rpar else (right,))
+            stack.append(f" {g.op.value} ")
+            stack.extend((")", left, "(") if lpar else (left,))
+    return "".join(out)
 
 
 TRUE = Formula(Op.TRUE)

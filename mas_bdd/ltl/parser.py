@@ -1,151 +1,131 @@
-"""Parse LTL text in Spot's syntax into a `Formula` (lark, LALR)."""
+"""Parse LTL text in Spot's syntax into a `Formula` (precedence climbing over `lexer`).
+
+Precedence, lowest first, as in Spot's parser: `->` `<->` (right-associative), `|`, `xor`,
+`&`, Wring's `*` (an `&`), `U` `R` `W` `M` (right-associative), then the prefix operators
+`!`, `X`, `F`, `G` and the bounded `X[n]`, `F[n..m]`, `G[n..m]`, `F[n..]`, `G[n..]`, which
+bind tighter than every binary operator (`F a U b` is `(F a) U b`). Bounded operators are
+expanded as Spot does: `X[n] f` is n nested X, `F[n..m] f` is
+`X^n (f | X(f | … X f))` with m - n + 1 copies of f, `G[n..m] f` the same with `&`, and
+`F[n..] f`, `G[n..] f` are `X^n F f`, `X^n G f`. `&` and `|` chains are left-nested.
+"""
 
 from __future__ import annotations
 
-from functools import cache
-from importlib import resources
-
-from lark import Lark, Token, Transformer, v_args
-from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
-
 from . import formula as fm
 from .errors import LTLSyntaxError
-from .formula import Formula
+from .formula import Formula, Op
+from .lexer import Kind, Token, fail, tokens
 
 __all__ = ["MAX_DEPTH", "parse"]
 
-MAX_DEPTH = 100  # syntax-tree levels; the translator recurses along them (5 frames each)
+MAX_DEPTH = 100
+"""Levels of nesting in the text: parentheses and the right operands of right-associative
+operators. Chains of `&`, `|` (any length) and runs of prefix operators are read without
+nesting, so they take none."""
 
-
-class _Spot(Exception):
-    """Raised inside the transformer; carries the offending token."""
-
-    def __init__(self, token: Token, message: str) -> None:
-        super().__init__(message)
-        self.token = token
-        self.message = message
-
-
-@v_args(inline=True)
-class _ToFormula(Transformer):
-    def ident(self, tok: Token) -> Formula:
-        lowered = tok.value.lower()
-        if lowered in ("true", "false"):
-            return fm.TRUE if lowered == "true" else fm.FALSE
-        if fm.needs_quotes(tok.value):
-            # Only Spot's prefix rule can fire here: the lexer already split off keywords.
-            spot = _spot_reading(tok.value)
-            raise _Spot(
-                tok,
-                f"`{tok.value}` is ambiguous: Spot reads it as `{spot}`; write `{spot}` "
-                f'for the operators or `"{tok.value}"` for an atom',
-            )
-        return fm.ap(tok.value)
-
-    def op_run(self, tok: Token, f: Formula) -> Formula:
-        unary = {"F": fm.eventually, "G": fm.always, "X": fm.next_}
-        for op in reversed(tok.value):
-            f = unary[op](f)
-        return f
-
-    def quoted(self, tok: Token) -> Formula:
-        name = _unescape(tok.value[1:-1])
-        if not name:
-            raise _Spot(tok, "empty atom name")
-        return fm.ap(name)
-
-    def const(self, tok: Token) -> Formula:
-        return fm.TRUE if tok.value == "1" else fm.FALSE
-
-    not_ = staticmethod(fm.neg)
-    next_ = staticmethod(fm.next_)
-    eventually = staticmethod(fm.eventually)
-    always = staticmethod(fm.always)
-    and_ = staticmethod(fm.conj)
-    or_ = staticmethod(fm.disj)
-    xor = staticmethod(fm.xor)
-    implies = staticmethod(fm.implies)
-    equiv = staticmethod(fm.equiv)
-    until = staticmethod(fm.until)
-    release = staticmethod(fm.release)
-    weak_until = staticmethod(fm.weak_until)
-    strong_release = staticmethod(fm.strong_release)
-
-    def start(self, f: Formula) -> Formula:
-        return f
-
-
-def _spot_reading(name: str) -> str:
-    """How Spot splits an identifier with leading F/G/X (not followed by a digit)."""
-    ops = []
-    while len(name) > 1 and name[0] in "FGX" and not name[1].isdigit():
-        ops.append(name[0])
-        name = name[1:]
-    return " ".join([*ops, name])
-
-
-def _unescape(body: str) -> str:
-    out, chars = [], iter(body)
-    for c in chars:
-        out.append(next(chars) if c == "\\" else c)
-    return "".join(out)
-
-
-@cache
-def _parser() -> Lark:
-    grammar = resources.files(__package__).joinpath("ltl.lark").read_text(encoding="utf-8")
-    return Lark(grammar, parser="lalr", transformer=_ToFormula(), maybe_placeholders=False)
+_STAR = "*"  # Wring's conjunction, one level above `&`
+_LEVEL = {Op.IMPLIES: 0, Op.EQUIV: 0, Op.OR: 1, Op.XOR: 2, Op.AND: 3, _STAR: 4,
+          Op.U: 5, Op.R: 5, Op.W: 5, Op.M: 5}
+_RIGHT = frozenset({0, 5})
+_UNARY = {Op.NOT: fm.neg, Op.X: fm.next_, Op.F: fm.eventually, Op.G: fm.always}
 
 
 def parse(text: str) -> Formula:
-    """Parse `text` (Spot's LTL syntax); raise `LTLSyntaxError` with the position if invalid.
-
-    The error is raised outside the handler, so it holds no lark exception as context
-    (which would drag the parser into pickles of it, e.g. when tblib is installed).
-    """
-    try:
-        f = _parser().parse(text)
-        depth = _depth(f)
-        if depth <= MAX_DEPTH:
-            return f
-        found = (1, 1, f"the formula is nested {depth} levels deep, and at most {MAX_DEPTH} "
-                 "are supported (a chain of & or | takes one level per operand: group "
-                 "long chains in parentheses)")
-    except _Spot as e:
-        found = (e.token.line, e.token.column, e.message)
-    except UnexpectedInput as e:
-        found = _describe(text, e)
-    raise LTLSyntaxError(text, *found)
+    """Parse `text` (Spot's LTL syntax); raise `LTLSyntaxError` with the position if invalid."""
+    return _Parser(text).formula()
 
 
-def _depth(f: Formula) -> int:
-    """Levels of the syntax tree, counted without recursion (shared subformulas once)."""
-    depth, level = 0, {f}
-    while level:
-        depth += 1
-        level = {a for g in level for a in g.args}
-    return depth
+class _Parser:
+    def __init__(self, text: str) -> None:
+        self.text = text
+        self.toks = tokens(text)
+        self.i = 0
+        self.nesting = 0  # parentheses and right-associative operands open
+
+    def peek(self) -> Token:
+        return self.toks[self.i]
+
+    def take(self) -> Token:
+        tok = self.toks[self.i]
+        self.i += 1
+        return tok
+
+    def formula(self) -> Formula:
+        f = self.binary(0)
+        tok = self.peek()
+        if tok.kind is not Kind.END:
+            raise self.unexpected(tok, "expected the end of the formula" if tok.kind in
+                                  (Kind.RPAR,) else "expected a binary operator")
+        return f
+
+    def binary(self, least: int) -> Formula:
+        left = self.unary()
+        while True:
+            tok = self.peek()
+            if tok.kind is not Kind.BINARY:
+                return left
+            level = _LEVEL[tok.op if tok.op is not None else _STAR]
+            if level < least:
+                return left
+            self.take()
+            if level in _RIGHT:
+                self.enter(tok)
+                right = self.binary(level)
+                self.nesting -= 1
+            else:
+                right = self.binary(level + 1)
+            op = Op.AND if tok.op is None else tok.op
+            left = Formula(op, (left, right))
+
+    def enter(self, tok: Token) -> None:
+        self.nesting += 1
+        if self.nesting > MAX_DEPTH:
+            raise fail(self.text, tok.pos, f"the formula is nested more than {MAX_DEPTH} "
+                       "levels deep (parentheses, and right operands of ->, <->, U, R, W, "
+                       "M; chains of & or | take no level)")
+
+    def unary(self) -> Formula:
+        """A run of prefix operators and the operand they apply to (no recursion along the
+        run)."""
+        prefix: list[Token] = []
+        while self.peek().kind in (Kind.PREFIX, Kind.BOUNDED):
+            prefix.append(self.take())
+        tok = self.take()
+        if tok.kind is Kind.ATOM:
+            f = fm.ap(tok.name)
+        elif tok.kind is Kind.CONST:
+            f = fm.TRUE if tok.op is Op.TRUE else fm.FALSE
+        elif tok.kind is Kind.LPAR:
+            self.enter(tok)
+            f = self.binary(0)
+            self.nesting -= 1
+            close = self.take()
+            if close.kind is not Kind.RPAR:
+                raise self.unexpected(close, "expected ')'")
+        else:
+            raise self.unexpected(tok, "expected a formula")
+        for p in reversed(prefix):
+            f = _UNARY[p.op](f) if p.kind is Kind.PREFIX else _bounded(p.op, *p.bounds, f)
+        return f
+
+    def unexpected(self, tok: Token, expected: str) -> LTLSyntaxError:
+        if tok.kind is Kind.END:
+            body = self.text.rstrip()
+            return fail(self.text, len(body), f"unexpected end of formula, {expected}")
+        return fail(self.text, tok.pos, f"unexpected {tok.text!r}, {expected}")
 
 
-def _describe(text: str, e: UnexpectedInput) -> tuple[int, int, str]:
-    if isinstance(e, UnexpectedCharacters):
-        return e.line, e.column, f"unexpected character {text[e.pos_in_stream]!r}"
-    if isinstance(e, UnexpectedToken) and e.token.type != "$END":
-        return e.line, e.column, f"unexpected {e.token.value!r}, {_expected(e.expected)}"
-    # End of input: point just past the last non-blank character.
-    expected = getattr(e, "expected", set())
-    body = text.rstrip()
-    line = body.count("\n") + 1
-    column = len(body) - (body.rfind("\n") + 1) + 1
-    return line, column, f"unexpected end of formula, {_expected(expected)}"
-
-
-def _expected(names: set[str]) -> str:
-    # LALR merges look-ahead sets, so only these cases can be told apart reliably.
-    if "IDENT" in names:
-        return "expected a formula"
-    if names == {"RPAR"}:
-        return "expected ')'"
-    if names == {"$END"}:
-        return "expected the end of the formula"
-    return "expected a binary operator"
+def _bounded(op: Op, low: int, high: int | None, f: Formula) -> Formula:
+    """X[low] f, F[low..high] f or G[low..high] f (high None: unbounded) expanded over X."""
+    if op is Op.X:
+        g = f
+    elif high is None:
+        g = _UNARY[op](f)
+    else:
+        join = Op.OR if op is Op.F else Op.AND
+        g = f
+        for _ in range(high - low):
+            g = Formula(join, (f, fm.next_(g)))
+    for _ in range(low):
+        g = fm.next_(g)
+    return g

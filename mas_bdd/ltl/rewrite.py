@@ -6,7 +6,7 @@ from enum import Enum
 
 from .formula import FALSE, TRUE, Formula, Op
 
-__all__ = ["Polarity", "ap_polarities", "nnf", "simplify"]
+__all__ = ["Polarity", "ap_polarities", "balance", "height", "nnf", "simplify"]
 
 _DUAL = {Op.AND: Op.OR, Op.OR: Op.AND, Op.X: Op.X, Op.F: Op.G, Op.G: Op.F,
          Op.U: Op.R, Op.R: Op.U, Op.W: Op.M, Op.M: Op.W}
@@ -58,6 +58,60 @@ def _nnf(f: Formula, negate: bool, keep: bool, memo: dict[tuple[Formula, bool], 
                       tuple(_nnf(a, negate, keep, memo) for a in f.args))
     memo[key] = got
     return got
+
+
+def balance(f: Formula) -> Formula:
+    """The same formula with every chain of `&` and of `|` regrouped as a balanced tree
+    (associativity), so that a chain of n operands is log2 n levels deep, not n: the
+    recursive rewrites below then need a stack as deep as the formula's nesting only.
+    Iterative, as the chains may be long."""
+    out: dict[Formula, Formula] = {}
+    parts: dict[Formula, list[Formula]] = {}
+    stack = [(f, False)]
+    while stack:
+        g, ready = stack.pop()
+        if g in out:
+            continue
+        if g not in parts:
+            parts[g] = _chain(g) if g.op is Op.AND or g.op is Op.OR else list(g.args)
+        if not ready:
+            stack.append((g, True))
+            stack.extend((h, False) for h in parts[g] if h not in out)
+            continue
+        new = [out[h] for h in parts[g]]
+        if g.op is Op.AND or g.op is Op.OR:
+            out[g] = _balanced(g.op, new)
+        else:
+            out[g] = Formula(g.op, tuple(new)) if new else g
+    return out[f]
+
+
+def _chain(g: Formula) -> list[Formula]:
+    """The operands of the chain of g's operator that g heads, left to right."""
+    operands, stack = [], [g]
+    while stack:
+        h = stack.pop()
+        if h.op is g.op:
+            stack.extend(reversed(h.args))
+        else:
+            operands.append(h)
+    return operands
+
+
+def _balanced(op: Op, operands: list[Formula]) -> Formula:
+    level = operands
+    while len(level) > 1:
+        pairs = [Formula(op, (level[k], level[k + 1])) for k in range(0, len(level) - 1, 2)]
+        level = pairs + level[len(level) - len(level) % 2:]
+    return level[0]
+
+
+def height(f: Formula) -> int:
+    """Levels of the syntax tree (iterative)."""
+    levels: dict[Formula, int] = {}
+    for g in f.subformulas():
+        levels[g] = 1 + max((levels[a] for a in g.args), default=0)
+    return levels[f]
 
 
 def simplify(f: Formula) -> Formula:

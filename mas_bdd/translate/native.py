@@ -18,14 +18,23 @@ are kept as explicit accepting and rejecting sinks.
 
 from __future__ import annotations
 
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+
 from ..automata import Acceptance, Automaton, new_manager
-from ..ltl import Formula, is_safety_cosafety_combination, nnf, simplify
+from ..ltl import Formula, balance, height, is_safety_cosafety_combination, nnf, simplify
 from .dpa import translate_dpa
+from .errors import TranslationError
 from .minimize import minimize
 from .progression import explore
 from .weak import weak_flags
 
-__all__ = ["FRAGMENT", "translate_native"]
+__all__ = ["FRAGMENT", "MAX_HEIGHT", "translate_native"]
+
+MAX_HEIGHT = 10_000
+"""Levels of syntax tree (after `balance`) the translator takes; X[1000] a has 1001."""
+_FRAMES_PER_LEVEL = 8  # Python frames the recursive rewrites take per level, with room
 
 FRAGMENT = (
     "the safety/co-safety fragment (Boolean combinations of syntactically safe and co-safe "
@@ -35,7 +44,33 @@ FRAGMENT = (
 
 def translate_native(f: Formula) -> Automaton:
     """A deterministic complete automaton for f: a weak Büchi automaton by progression
-    inside the safety/co-safety fragment, else the parity construction of `dpa`."""
+    inside the safety/co-safety fragment, else the parity construction of `dpa`.
+
+    Chains of `&` and `|` are first regrouped (`balance`), and the interpreter's recursion
+    limit is raised for the call as far as the formula's height needs (bounded operators
+    such as `X[1000]` expand into deep nests); TranslationError beyond `MAX_HEIGHT`.
+    """
+    f = balance(f)
+    levels = height(f)
+    if levels > MAX_HEIGHT:
+        raise TranslationError(f"the formula is {levels} levels deep, and the translator "
+                               f"takes at most {MAX_HEIGHT}")
+    with _recursion_room(levels):
+        return _translate(f)
+
+
+@contextmanager
+def _recursion_room(levels: int) -> Iterator[None]:
+    """The recursion limit raised (never lowered) to fit `levels` more for the duration."""
+    old = sys.getrecursionlimit()
+    sys.setrecursionlimit(old + _FRAMES_PER_LEVEL * levels)
+    try:
+        yield
+    finally:
+        sys.setrecursionlimit(old)
+
+
+def _translate(f: Formula) -> Automaton:
     g = simplify(nnf(f))
     if not is_safety_cosafety_combination(g):
         return translate_dpa(f)
