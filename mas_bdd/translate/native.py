@@ -28,6 +28,7 @@ from .dpa import translate_dpa
 from .errors import TranslationError
 from .minimize import minimize
 from .progression import explore
+from .recurrence import recurrence_automaton
 from .weak import weak_flags
 
 __all__ = ["FRAGMENT", "MAX_HEIGHT", "translate_native"]
@@ -72,9 +73,12 @@ def _recursion_room(levels: int) -> Iterator[None]:
 
 def _translate(f: Formula) -> Automaton:
     g = simplify(nnf(f))
+    aps = tuple(sorted(f.atoms()))
+    direct = recurrence_automaton(g, aps)
+    if direct is not None:
+        return direct
     if not is_safety_cosafety_combination(g):
         return translate_dpa(f)
-    aps = tuple(sorted(f.atoms()))
     labels = new_manager(aps)
     structure = explore(g, aps, labels)
     structure = minimize(structure, weak_flags(structure, g, labels))
