@@ -1,4 +1,4 @@
-"""ω-automata with BDD-labelled edges and state-based acceptance."""
+"""ω-automata with BDD-labelled edges and state-based or transition-based acceptance."""
 
 from __future__ import annotations
 
@@ -25,6 +25,11 @@ class Automaton:
     `bdd` over the AP variables (the letters that take the edge). `marks[q]` is the set of
     acceptance sets state q belongs to (default: none); `state_names` optionally describes
     each state (for translated automata: the formula still to be satisfied there).
+
+    Transition-based acceptance: `edge_marks[q][i]` is the set of acceptance sets the i-th
+    edge of q belongs to; a run then accepts by the marks of the edges it takes infinitely
+    often, and no state may carry marks. `state_based()` gives the equivalent automaton
+    with marks on states, which games here need.
     """
 
     aps: tuple[str, ...]
@@ -35,6 +40,7 @@ class Automaton:
     acceptance: Acceptance
     marks: tuple[frozenset[int], ...] | None = None
     state_names: tuple[str, ...] | None = None
+    edge_marks: tuple[tuple[frozenset[int], ...], ...] | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.num_states, int) or self.num_states < 1:
@@ -46,6 +52,9 @@ class Automaton:
         set_(self, "marks", tuple(frozenset(m) for m in marks))
         if self.state_names is not None:
             set_(self, "state_names", tuple(self.state_names))
+        if self.edge_marks is not None:
+            set_(self, "edge_marks", tuple(tuple(frozenset(m) for m in out)
+                                           for out in self.edge_marks))
         self._validate()
 
     def _validate(self) -> None:
@@ -76,13 +85,59 @@ class Automaton:
                     raise ValueError(
                         f"edge {i} of state {q} goes to state {dst!r}, but states are 0..{n - 1}"
                     )
-        sets = range(self.acceptance.num_sets)
+        sets = set(range(self.acceptance.num_sets))
         for q, m in enumerate(self.marks):
-            if not m <= set(sets):
+            if not m <= sets:
                 raise ValueError(
                     f"state {q} is marked {sorted(m)}, but {self.acceptance} "
-                    f"has the sets {list(sets)}"
+                    f"has the sets {sorted(sets)}"
                 )
+        if self.edge_marks is None:
+            return
+        if len(self.edge_marks) != n:
+            raise ValueError(f"edge_marks has {len(self.edge_marks)} entries for {n} states")
+        for q, out in enumerate(self.edge_marks):
+            if len(out) != len(self.edges[q]):
+                raise ValueError(f"state {q} has {len(self.edges[q])} edges but "
+                                 f"{len(out)} edge marks")
+            if self.marks[q]:
+                raise ValueError(f"state {q} is marked, but the acceptance is on edges")
+            for i, m in enumerate(out):
+                if not m <= sets:
+                    raise ValueError(f"edge {i} of state {q} is marked {sorted(m)}, but "
+                                     f"{self.acceptance} has the sets {sorted(sets)}")
+
+    @property
+    def transition_based(self) -> bool:
+        """Whether acceptance is read on edges (`edge_marks`) rather than states."""
+        return self.edge_marks is not None
+
+    def state_based(self) -> Automaton:
+        """The same language with marks on states: each state split by the marks of the
+        edge entering it (state (q, M) carries M; the initial state carries none), keeping
+        the split states reachable from the initial one. A mark then recurs on a run iff
+        an edge carrying it does. The automaton itself when already state-based."""
+        if self.edge_marks is None:
+            return self
+        start = (self.initial, frozenset())
+        index = {start: 0}
+        nodes = [start]
+        edges = []
+        i = 0
+        while i < len(nodes):
+            q, _ = nodes[i]
+            out = []
+            for (label, dst), m in zip(self.edges[q], self.edge_marks[q], strict=True):
+                key = (dst, m)
+                if key not in index:
+                    index[key] = len(nodes)
+                    nodes.append(key)
+                out.append((label, index[key]))
+            edges.append(out)
+            i += 1
+        names = None if self.state_names is None else [self.state_names[q] for q, _ in nodes]
+        return Automaton(self.aps, self.bdd, len(nodes), 0, edges, self.acceptance,
+                         [m for _, m in nodes], names)
 
     def _valuation(self, letter: Letter) -> dict[str, bool]:
         if isinstance(letter, Mapping):
@@ -130,40 +185,53 @@ class Automaton:
     def accepts_lasso(self, prefix: Sequence[Letter], loop: Sequence[Letter]) -> bool:
         """Whether the run on prefix·loop^ω accepts (deterministic automata; no run rejects).
 
-        The run is followed until a (state, loop position) pair repeats; the states of that
-        cycle are the ones visited infinitely often.
+        The run is followed until a (state, loop position) pair repeats; the states (or,
+        with transition-based acceptance, the edges) of that cycle are the ones taken
+        infinitely often.
         """
         if not loop:
             raise ValueError("the loop of a lasso must be non-empty")
         q: int | None = self.initial
         for letter in prefix:
-            q = self._next(q, letter)
+            q = self._next(q, letter)[0]
             if q is None:
                 return False
         first_visit: dict[tuple[int, int], int] = {}
-        visited: list[int] = []
+        seen: list[frozenset[int]] = []  # per step of the cycle: the marks it meets
         j = 0
         while (q, j) not in first_visit:
-            first_visit[(q, j)] = len(visited)
-            visited.append(q)
-            q = self._next(q, loop[j])
-            if q is None:
+            first_visit[(q, j)] = len(seen)
+            d, marks = self._next(q, loop[j])
+            if d is None:
                 return False
-            j = (j + 1) % len(loop)
-        cycle = visited[first_visit[(q, j)]:]
-        return self.acceptance.accepts(frozenset().union(*(self.marks[s] for s in cycle)))
+            seen.append(marks if self.edge_marks is not None else self.marks[q])
+            q, j = d, (j + 1) % len(loop)
+        cycle = seen[first_visit[(q, j)]:]
+        return self.acceptance.accepts(frozenset().union(*cycle))
 
-    def _next(self, q: int, letter: Letter) -> int | None:
-        succ = self.successors(q, letter)
-        if len(succ) > 1:
+    def _next(self, q: int, letter: Letter) -> tuple[int | None, frozenset[int]]:
+        """The destination of q's edge for `letter` and that edge's marks (None, {} if no
+        edge); ValueError if several edges take the letter."""
+        values = self._valuation(letter)
+        found: list[tuple[int, frozenset[int]]] = []
+        for i, (label, dst) in enumerate(self.edges[q]):
+            value = self.bdd.let(values, label) if values else label
+            if value == self.bdd.true:
+                marks = self.edge_marks[q][i] if self.edge_marks is not None else frozenset()
+                if (dst, marks) not in found:
+                    found.append((dst, marks))
+        if len(found) > 1:
             raise ValueError(
                 f"accepts_lasso needs a deterministic automaton, but state {q} has "
-                f"successors {succ} on letter {letter!r}"
+                f"edges {found} on letter {letter!r}"
             )
-        return succ[0] if succ else None
+        return found[0] if found else (None, frozenset())
 
     def is_weak(self) -> bool:
-        """All states of each strongly connected component carry the same marks."""
+        """All states of each strongly connected component carry the same marks (of the
+        state-based form)."""
+        if self.edge_marks is not None:
+            return self.state_based().is_weak()
         graph = nx.DiGraph()
         graph.add_nodes_from(range(self.num_states))
         graph.add_edges_from((q, dst) for q, out in enumerate(self.edges) for _, dst in out)
@@ -177,6 +245,8 @@ class Automaton:
         infinitely often is even: every state-based condition here (all, none, Büchi,
         co-Büchi, the four parity kinds with at most one mark per state) in one form."""
         acc = self.acceptance
+        if self.edge_marks is not None:
+            raise ValueError("min_even_colours colours states; use state_based() first")
         if acc.kind is AcceptanceKind.GENERALIZED_BUCHI:
             raise ValueError("generalized Büchi acceptance has no single colouring: each of "
                              "its sets is a Büchi condition of its own")
@@ -220,6 +290,8 @@ class Automaton:
 
     def accepting_states(self) -> frozenset[int]:
         """States in set 0 for Büchi; all states for ALL, none for NONE."""
+        if self.edge_marks is not None:
+            raise ValueError("accepting_states is for state-based marks; use state_based()")
         kind = self.acceptance.kind
         if kind is AcceptanceKind.BUCHI:
             return frozenset(q for q, m in enumerate(self.marks) if 0 in m)
@@ -247,9 +319,10 @@ class Automaton:
         return repr_svg(self)
 
     def __repr__(self) -> str:
+        where = ", transition-based" if self.edge_marks is not None else ""
         return (
             f"<Automaton {self.num_states} states, aps={self.aps}, "
-            f"acceptance={self.acceptance}>"
+            f"acceptance={self.acceptance}{where}>"
         )
 
 

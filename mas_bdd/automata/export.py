@@ -197,8 +197,13 @@ def to_dot(aut: Automaton, name: str | None = None) -> str:
             attrs += ', shape="doublecircle"'
         lines.append(f"  {q} [{attrs}]")
     for q, out in enumerate(aut.edges):
-        for label, dst in out:
-            lines.append(f"  {q} -> {dst} [label={_dot_string(label_to_str(aut.bdd, label))}]")
+        for i, (label, dst) in enumerate(out):
+            text = label_to_str(aut.bdd, label)
+            if aut.edge_marks is not None and aut.edge_marks[q][i]:
+                balls = " ".join(_ball(k) for k in sorted(aut.edge_marks[q][i]))
+                lines.append(f"  {q} -> {dst} [label=<{html.escape(text)} {balls}>]")
+            else:
+                lines.append(f"  {q} -> {dst} [label={_dot_string(text)}]")
     lines.append("}")
     return "\n".join(lines) + "\n"
 
@@ -238,8 +243,9 @@ def to_networkx(aut: Automaton) -> nx.MultiDiGraph:
     """A MultiDiGraph with one node per state and one edge per automaton edge.
 
     Node attributes: `initial` (bool), `marks` (frozenset), `name` (str or None). Edge
-    attribute: `label` (readable string); the key of an edge is its position among the
-    edges of its source, so its BDD is `aut.edges[q][key][0]`. Graph attributes: `aps`,
+    attributes: `label` (readable string) and, for transition-based acceptance, `marks`;
+    the key of an edge is its position among the edges of its source, so its BDD is
+    `aut.edges[q][key][0]`. Graph attributes: `aps`,
     `acceptance`.  The graph holds no BDD nodes: networkx graphs keep reference cycles,
     and a collected cycle may free a CUDD manager before its nodes.
     """
@@ -250,7 +256,8 @@ def to_networkx(aut: Automaton) -> nx.MultiDiGraph:
         g.add_node(q, initial=q == aut.initial, marks=marks[q], name=name)
     for q, out in enumerate(aut.edges):
         for i, (label, dst) in enumerate(out):
-            g.add_edge(q, dst, key=i, label=label_to_str(aut.bdd, label))
+            extra = {"marks": aut.edge_marks[q][i]} if aut.edge_marks is not None else {}
+            g.add_edge(q, dst, key=i, label=label_to_str(aut.bdd, label), **extra)
     return g
 
 
@@ -276,8 +283,9 @@ def to_json(aut: Automaton) -> str:
             for q in range(aut.num_states)
         ],
         "edges": [
-            {"from": q, "to": dst, "label": label_to_str(aut.bdd, label)}
-            for q, out in enumerate(aut.edges) for label, dst in out
+            {"from": q, "to": dst, "label": label_to_str(aut.bdd, label),
+             **({"marks": sorted(aut.edge_marks[q][i])} if aut.edge_marks else {})}
+            for q, out in enumerate(aut.edges) for i, (label, dst) in enumerate(out)
         ],
     }
     # One line per state and per edge: readable, and diffs stay small.
@@ -339,6 +347,8 @@ def from_json(text: str) -> Automaton:
         marks.append(frozenset(state_marks))
     bdd = new_manager(aps)
     edges: list[list[tuple[Any, int]]] = [[] for _ in states]
+    edge_marks: list[list[frozenset[int]]] = [[] for _ in states]
+    on_edges = False
     for i, edge in enumerate(_get(doc, "edges", list, "the document")):
         where = f"edges[{i}]"
         src = _get(edge, "from", int, where)
@@ -347,6 +357,14 @@ def from_json(text: str) -> Automaton:
                              f"0..{len(states) - 1}")
         label = label_from_str(bdd, _get(edge, "label", str, where))
         edges[src].append((label, _get(edge, "to", int, where)))
+        if isinstance(edge, dict) and "marks" in edge:
+            on_edges = True
+            numbers = _get(edge, "marks", list, where)
+            if not all(isinstance(m, int) and not isinstance(m, bool) for m in numbers):
+                raise ValueError(f"automaton JSON: {where}.marks must be a list of set numbers")
+            edge_marks[src].append(frozenset(numbers))
+        else:
+            edge_marks[src].append(frozenset())
     named = any(name is not None for name in names)
     try:
         return Automaton(
@@ -354,6 +372,7 @@ def from_json(text: str) -> Automaton:
             initial=_get(doc, "initial", int, "the document"), edges=edges,
             acceptance=acceptance, marks=marks,
             state_names=[name or "" for name in names] if named else None,
+            edge_marks=edge_marks if on_edges else None,
         )
     except ValueError as e:
         raise ValueError(f"automaton JSON: {e}") from e

@@ -22,7 +22,9 @@ class AutomatonError(ValueError):
 
 def for_games(aut: Automaton) -> Automaton:
     """``aut``, completed with a rejecting sink if needed; AutomatonError if it is not
-    deterministic, marks a state with several sets, or cannot reject in a sink."""
+    deterministic, marks a state with several sets, or cannot reject in a sink. A
+    transition-based automaton is first made state-based (`Automaton.state_based`)."""
+    aut = aut.state_based()
     bdd = aut.bdd
     for q, out in enumerate(aut.edges):
         seen = bdd.false

@@ -29,12 +29,19 @@ def _hoa_label(aut: Automaton, u: Any) -> str:
     )
 
 
+def _marks(m: frozenset[int]) -> str:
+    return " {" + " ".join(map(str, sorted(m))) + "}" if m else ""
+
+
 def to_hoa(aut: Automaton, name: str | None = None) -> str:
-    """The HOA v1 text of `aut` (state-based acceptance, explicit labels over AP indices)."""
+    """The HOA v1 text of `aut` (state- or transition-based acceptance as `aut` has it,
+    explicit labels over AP indices)."""
     acc = aut.acceptance
     marks = aut.marks or ()
-    props = ["trans-labels", "explicit-labels", "state-acc"]
-    if acc.num_sets and all(len(m) == 1 for m in marks):
+    on_edges = aut.edge_marks is not None
+    props = ["trans-labels", "explicit-labels", "trans-acc" if on_edges else "state-acc"]
+    every = [m for out in aut.edge_marks for m in out] if on_edges else marks
+    if acc.num_sets and all(len(m) == 1 for m in every):
         props.append("colored")
     if aut.is_complete():
         props.append("complete")
@@ -56,10 +63,11 @@ def to_hoa(aut: Automaton, name: str | None = None) -> str:
         head = f"State: {q}"
         if aut.state_names is not None:
             head += " " + _quote(aut.state_names[q])
-        if marks[q]:
-            head += " {" + " ".join(map(str, sorted(marks[q]))) + "}"
+        head += _marks(marks[q])
         lines.append(head)
-        lines += [f"[{_hoa_label(aut, label)}] {dst}" for label, dst in out]
+        edge_marks = aut.edge_marks[q] if on_edges else [frozenset()] * len(out)
+        lines += [f"[{_hoa_label(aut, label)}] {dst}" + _marks(m)
+                  for (label, dst), m in zip(out, edge_marks, strict=True)]
     lines.append("--END--")
     return "\n".join(lines) + "\n"
 

@@ -12,7 +12,8 @@ __all__ = ["BACKENDS", "translate"]
 BACKENDS = ("native", "spot", "auto")
 
 
-def translate(formula: Formula | str, backend: str = "native") -> Automaton:
+def translate(formula: Formula | str, backend: str = "native",
+              transition_based: bool = False) -> Automaton:
     """Translate an LTL formula (or its text in Spot syntax) to a deterministic complete
     automaton.
 
@@ -20,10 +21,15 @@ def translate(formula: Formula | str, backend: str = "native") -> Automaton:
     combinations of safety and co-safety formulas, else a parity automaton through the
     Master Theorem, see `native` and `dpa`), "spot" (Spot's parity automata through its
     Python bindings, see `spot`), "auto" (Spot when `import spot` works, else native).
+    Acceptance is on states (what games here take), or with `transition_based` on edges,
+    as Spot's automata have it, often with fewer states (native backend; Spot's automaton
+    is asked for state-based acceptance either way).
     """
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
     f = parse(formula) if isinstance(formula, str) else formula
     if backend == "auto":
         backend = "spot" if spot_available() else "native"
-    return translate_spot(f) if backend == "spot" else translate_native(f)
+    if backend == "spot":
+        return translate_spot(f)
+    return translate_native(f, transition_based)

@@ -50,14 +50,16 @@ destination, so labels partition `true`.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from itertools import repeat
 from typing import Any
 
 from ..automata import Acceptance, AcceptanceKind, Automaton, new_manager
 from ..ltl import Formula, Op, neg, nnf, simplify
 from .dpa_af import AfEngine
+from .dpa_edges import cycle_edge_colours, reduce_edge_colours, split
 from .dpa_master import Component, Jumps, includes
-from .dpa_product import Explicit, conjunction, disjunction
+from .dpa_product import Explicit, complement, conjunction, disjunction
 from .dpa_reduce import bisimulation_quotient, merge_transients, reduce_colours, sccs
 from .errors import TranslationError
 
@@ -76,44 +78,84 @@ times N states to finish; the smaller reduced automaton is kept."""
 _NO_EVENT = 1_000_001  # odd, above every position-based colour
 
 
-def translate_dpa(formula: Formula, max_states: int = MAX_STATES) -> Automaton:
-    """A deterministic, complete automaton with state-based parity (or simpler) acceptance.
+def translate_dpa(formula: Formula, max_states: int = MAX_STATES,
+                  transition_based: bool = False) -> Automaton:
+    """A deterministic, complete automaton with parity (or simpler) acceptance, on
+    transitions if `transition_based`, else on states.
 
-    A top-level conjunction or disjunction is translated operand by operand and combined by
-    `dpa_product` when the acceptance allows; the monolithic construction may then still
-    finish within `RIVAL_FACTOR` times the product's size, and the smaller automaton is
-    kept. The monolithic construction runs on the formula and on its negation side by side
-    (complementing a deterministic min-parity automaton shifts every colour by one), in
-    rounds of doubling size, until one is complete; the other may then finish within
-    `RIVAL_FACTOR` times its size, and the smaller of the two reduced automata is kept (the
-    formula's on a tie). So the cost is that of the cheaper side, and dual formulas such as
-    `FG a | FG b` and `GF !a & GF !b` get automata of the same size. TranslationError if
-    both sides exceed `max_states` DPA states.
+    The construction colours transitions; the state-based automaton splits each state of
+    the reduced transition-based one by the colour of the edge entering it, and is reduced
+    again. A top-level conjunction or disjunction is translated operand by operand and
+    combined by `dpa_product` when the acceptance allows; the monolithic construction may
+    then still finish within `RIVAL_FACTOR` times the product's size, and the smaller
+    automaton is kept. The monolithic construction runs on the formula and on its negation
+    side by side (complementing a deterministic min-parity automaton shifts every colour by
+    one), in rounds of doubling size, until one is complete; the other may then finish
+    within `RIVAL_FACTOR` times its size, and the smaller of the two reduced automata is
+    kept (the formula's on a tie). So the cost is that of the cheaper side, and dual
+    formulas such as `FG a | FG b` and `GF !a & GF !b` get automata of the same size.
+    TranslationError if both sides exceed `max_states` DPA states.
     """
     aps = tuple(sorted(formula.atoms()))
     got = _explicit(simplify(nnf(formula, keep_xor=True)), aps, max_states)
     if got is None:
         raise TranslationError(f"the DPA construction exceeded {max_states} states")
-    succ, colour, names = got
-    return _automaton(aps, succ, colour, [str(n) for n in names])
+    succ, colour, names = got[0 if transition_based else 1]
+    return _automaton(aps, succ, colour, [str(n) for n in names], transition_based)
 
 
-def _explicit(g: Formula, aps: tuple[str, ...], max_states: int) -> Explicit | None:
-    """The reduced explicit automaton of the NNF formula g over the letters of `aps`, or
+Forms = tuple[Explicit, Explicit]
+"""The smallest reduced automata found, transition-based and state-based (in the state-based
+one every edge of a state has the state's colour)."""
+
+
+def _explicit(g: Formula, aps: tuple[str, ...], max_states: int) -> Forms | None:
+    """The reduced explicit automata of the NNF formula g over the letters of `aps`, or
     None beyond `max_states` DPA states."""
-    product = None
+    forms = None
     if g.op is Op.AND or g.op is Op.OR:
         factors = [_explicit(h, aps, max_states) for h in _operands(g, g.op)]
         if all(f is not None for f in factors):
             combine = conjunction if g.op is Op.AND else disjunction
-            product = combine(factors, max_states)  # type: ignore[arg-type]
-    if product is not None:
-        succ, colour, names = product
-        succ, colour, origin = _reduced(succ, colour)
-        product = succ, colour, [names[o] for o in origin]
-        whole = _race(g, aps, min(max_states, RIVAL_FACTOR * len(product[0])))
-        return product if whole is None else min((whole, product), key=_size)
+            # the product of either form of the factors, a state's colour read on the
+            # edges entering it in the state-based one
+            either = ([f[0] for f in factors],  # type: ignore[index]
+                      [_entering(f[1]) for f in factors])  # type: ignore[index]
+            for form in either:
+                product = combine(form, max_states)
+                if product is not None:
+                    got = _forms(*product)
+                    forms = got if forms is None else _smaller(forms, got)
+    if forms is not None:
+        whole = _race(g, aps, min(max_states, RIVAL_FACTOR * len(forms[0][0])))
+        return forms if whole is None else _smaller(whole, forms)
     return _race(g, aps, max_states)
+
+
+def _forms(succ: list[list[int]], colour: list[list[int]], names: list[Formula]) -> Forms:
+    """The reduced transition-based automaton of an explicit one, and the smaller reduced
+    state-based automaton of splitting it (`split`) before or after that reduction."""
+    tb_succ, tb_colour, origin = _reduced(succ, colour, _recolour_edges)
+    tb = (tb_succ, [list(row) for row in tb_colour], [names[o] for o in origin])
+    candidates = []
+    for s, c, n in ((succ, colour, names), tb):
+        split_succ, split_colour, parts = split(s, c, 0)
+        split_succ, state_colour, origin = _reduced(split_succ, split_colour, reduce_colours)
+        candidates.append((split_succ, [[x] * len(split_succ[0]) for x in state_colour],
+                           [n[parts[o]] for o in origin]))
+    return tb, min(candidates, key=_size)
+
+
+def _entering(a: Explicit) -> Explicit:
+    """A state-based explicit automaton read as transition-based: each edge has the colour
+    of the state it enters (a state recurs iff the edges entering it do)."""
+    succ, colour, names = a
+    return succ, [[colour[d][0] for d in row] for row in succ], names
+
+
+def _smaller(a: Forms, b: Forms) -> Forms:
+    """Per form, the smaller of the two (the first on a tie)."""
+    return min(a[0], b[0], key=_size), min(a[1], b[1], key=_size)
 
 
 def _operands(g: Formula, op: Op) -> list[Formula]:
@@ -124,10 +166,10 @@ def _operands(g: Formula, op: Op) -> list[Formula]:
 
 
 def _size(a: Explicit) -> tuple[int, int]:
-    return len(a[0]), len(set(a[1]))
+    return len(a[0]), len({c for row in a[1] for c in row})
 
 
-def _race(g: Formula, aps: tuple[str, ...], max_states: int) -> Explicit | None:
+def _race(g: Formula, aps: tuple[str, ...], max_states: int) -> Forms | None:
     """The construction on g and on its negation side by side (see `translate_dpa`); None
     if both exceed `max_states` DPA states."""
     sides = [_Builder(simplify(nnf(f, keep_xor=True)), aps) for f in (g, neg(g))]
@@ -138,27 +180,27 @@ def _race(g: Formula, aps: tuple[str, ...], max_states: int) -> Explicit | None:
         limit = min(2 * limit, max_states)
     first = next(k for k, b in enumerate(sides) if b.done)
     sides[1 - first].expand(min(max_states, RIVAL_FACTOR * len(sides[first].macros)))
-    candidates = []
+    best: Forms | None = None
     for k, b in enumerate(sides):
         if b.done:
-            succ, colour, masters = b.state_based()
-            if k == 1:  # the negation's side: complement
-                colour = [c + 1 for c in colour]
-            candidates.append((_reduced(succ, colour), b.engine, masters, k == 1))
-    (succ, colour, origin), engine, masters, complemented = min(
-        candidates, key=lambda c: _size(c[0]))
-    # The residual at a state: its master obligation, complemented on the negation's side.
-    names = [engine.to_formula(~masters[o] if complemented else masters[o]) for o in origin]
-    return succ, colour, names
+            succ, colour, masters = b.transitions()
+            if k == 1:  # the negation's side: complement, and so the residuals
+                colour = complement(colour)
+                masters = [~m for m in masters]
+            forms = _forms(succ, colour, [b.engine.to_formula(m) for m in masters])
+            best = forms if best is None else _smaller(best, forms)
+    return best
 
 
-def _reduced(succ: list[list[int]], colour: list[int]
-             ) -> tuple[list[list[int]], list[int], list[int]]:
-    """Fewest colours, bisimulation quotient and merged transient states, until stable.
+def _reduced(succ: list[list[int]], colour: list, recolour: Callable[[Any, Any], list]
+             ) -> tuple[list[list[int]], list, list[int]]:
+    """Fewest colours (`recolour`), bisimulation quotient and merged transient states,
+    until stable. `colour[q]` is q's colour, or the tuple of its edges' colours (then
+    `recolour` is `_recolour_edges`).
 
     Returns (succ, colour, origin) of the result; origin[q] is an original state of q.
     """
-    colour = reduce_colours(succ, colour)
+    colour = recolour(succ, colour)
     initial = 0
     origin = list(range(len(succ)))  # an original state of each current state
     while True:
@@ -167,11 +209,16 @@ def _reduced(succ: list[list[int]], colour: list[int]
         origin = [origin[r] for r in reps]
         succ, colour, initial, reps = merge_transients(succ, colour, initial)
         origin = [origin[r] for r in reps]
-        colour = reduce_colours(succ, colour)
+        colour = recolour(succ, colour)
         if len(succ) == size:
             break
     succ, colour, initial, reps = bisimulation_quotient(succ, colour, initial)
     return succ, colour, [origin[r] for r in reps]
+
+
+def _recolour_edges(succ: list[list[int]], colour: list) -> list[tuple[int, ...]]:
+    """`reduce_edge_colours`, each state's row as a tuple (a value the quotients compare)."""
+    return [tuple(row) for row in reduce_edge_colours(succ, colour)]
 
 
 class _Builder:
@@ -374,76 +421,55 @@ class _Builder:
         self.done = len(succ) == len(macros)
         return self.done
 
-    def state_based(self) -> tuple[list[list[int]], list[int], list[Any]]:
-        """The complete DPA with state-based colours: successors per letter, colour and
-        master obligation per state; state 0 initial. A state is (DPA state, colour of the
-        step that entered it)."""
-        index = {(0, _NO_EVENT): 0}
-        states = [(0, _NO_EVENT)]
-        succ: list[list[int]] = []
-        j = 0
-        while j < len(states):
-            macro, _ = states[j]
-            row = []
-            for target in self.macro_succ[macro]:
-                d = index.get(target)
-                if d is None:
-                    d = index[target] = len(states)
-                    states.append(target)
-                row.append(d)
-            succ.append(row)
-            j += 1
-        colour = [c for _, c in states]
-        masters = [self.masters[self.macros[macro][0]] for macro, _ in states]
-        return succ, colour, masters
+    def transitions(self) -> tuple[list[list[int]], list[list[int]], list[Any]]:
+        """The complete DPA: successor and colour per state and letter, and the master
+        obligation per state; state 0 initial."""
+        succ = [[d for d, _ in row] for row in self.macro_succ]
+        colour = [[c for _, c in row] for row in self.macro_succ]
+        return succ, colour, [self.masters[m] for m, _ in self.macros]
 
 
-def _automaton(
-    aps: tuple[str, ...], succ: list[list[int]], colour: list[int], names: list[str]
-) -> Automaton:
+def _automaton(aps: tuple[str, ...], succ: list[list[int]], colour: list[list[int]],
+               names: list[str], transition_based: bool) -> Automaton:
+    """The Automaton of an explicit one, with marks on edges or, when every state's edges
+    have its colour, on states."""
     labels = new_manager(aps)
-    used = set(colour)
-    cyclic_colours = _cycle_colours(succ, colour)
+    cyclic_colours = cycle_edge_colours(succ, colour)
     if all(c % 2 == 0 for c in cyclic_colours) or all(c % 2 == 1 for c in cyclic_colours):
         universal = all(c % 2 == 0 for c in cyclic_colours)
         loop = [[(labels.true, 0)]]
         name = ["true" if universal else "false"]
-        if universal:
-            return Automaton(aps, labels, 1, 0, loop, Acceptance.all(), None, name)
-        return Automaton(aps, labels, 1, 0, loop, Acceptance.buchi(), [frozenset()], name)
+        edge_marks = [[frozenset()]] if transition_based else None
+        acceptance = Acceptance.all() if universal else Acceptance.buchi()
+        return Automaton(aps, labels, 1, 0, loop, acceptance, None, name, edge_marks)
     minterms = []
     for li in range(2 ** len(aps)):
         u = labels.true
         for k, p in enumerate(aps):
             u &= labels.var(p) if (li >> k) & 1 else ~labels.var(p)
         minterms.append(u)
-    edges = []
-    for row in succ:
-        out: dict[int, Any] = {}
-        for li, d in enumerate(row):
-            out[d] = out[d] | minterms[li] if d in out else minterms[li]
-        edges.append([(label, d) for d, label in sorted(out.items())])
+    used = {c for row in colour for c in row}
     low = min(used)
     if used <= {0, 1}:
         acceptance = Acceptance.buchi()
-        marks = [frozenset({0}) if c == 0 else frozenset() for c in colour]
+        mark = {0: frozenset({0}), 1: frozenset()}
     elif used <= {1, 2}:
         acceptance = Acceptance(AcceptanceKind.COBUCHI, 1)
-        marks = [frozenset({0}) if c == 1 else frozenset() for c in colour]
+        mark = {1: frozenset({0}), 2: frozenset()}
     else:
         kind = AcceptanceKind.PARITY_MIN_EVEN if low == 0 else AcceptanceKind.PARITY_MIN_ODD
-        shifted = [c - low for c in colour]
-        acceptance = Acceptance(kind, max(shifted) + 1)
-        marks = [frozenset({c}) for c in shifted]
+        acceptance = Acceptance(kind, max(used) - low + 1)
+        mark = {c: frozenset({c - low}) for c in used}
+    edges, edge_marks = [], []
+    for row, row_colours in zip(succ, colour, strict=True):
+        out: dict[tuple[int, int], Any] = {}
+        for li, (d, c) in enumerate(zip(row, row_colours, strict=True)):
+            key = (d, c if transition_based else 0)
+            out[key] = out[key] | minterms[li] if key in out else minterms[li]
+        edges.append([(label, d) for (d, _), label in sorted(out.items())])
+        if transition_based:
+            edge_marks.append([mark[c] for (_, c) in sorted(out)])
+    if transition_based:
+        return Automaton(aps, labels, len(succ), 0, edges, acceptance, None, names, edge_marks)
+    marks = [mark[row[0]] for row in colour]
     return Automaton(aps, labels, len(succ), 0, edges, acceptance, marks, names)
-
-
-def _cycle_colours(succ: list[list[int]], colour: list[int]) -> set[int]:
-    """Colours of the states that lie on a cycle (after `reduce_colours`, the least colour of
-    every cycle; all even iff the language is universal, all odd iff it is empty)."""
-    adj = [sorted(set(s)) for s in succ]
-    out = set()
-    for comp in sccs(adj, range(len(succ))):
-        if len(comp) > 1 or comp[0] in adj[comp[0]]:
-            out.update(colour[q] for q in comp)
-    return out

@@ -43,9 +43,12 @@ FRAGMENT = (
 )
 
 
-def translate_native(f: Formula) -> Automaton:
+def translate_native(f: Formula, transition_based: bool = False) -> Automaton:
     """A deterministic complete automaton for f: a weak Büchi automaton by progression
-    inside the safety/co-safety fragment, else the parity construction of `dpa`.
+    inside the safety/co-safety fragment, the round robin of `recurrence` for conjunctions
+    and disjunctions of GF or FG, else the parity construction of `dpa`. With
+    `transition_based` the marks are on edges (fewer states for the last two; a weak
+    automaton keeps its states and marks each edge like its source).
 
     Chains of `&` and `|` are first regrouped (`balance`), and the interpreter's recursion
     limit is raised for the call as far as the formula's height needs (bounded operators
@@ -57,7 +60,7 @@ def translate_native(f: Formula) -> Automaton:
         raise TranslationError(f"the formula is {levels} levels deep, and the translator "
                                f"takes at most {MAX_HEIGHT}")
     with _recursion_room(levels):
-        return _translate(f)
+        return _translate(f, transition_based)
 
 
 @contextmanager
@@ -71,30 +74,26 @@ def _recursion_room(levels: int) -> Iterator[None]:
         sys.setrecursionlimit(old)
 
 
-def _translate(f: Formula) -> Automaton:
+def _translate(f: Formula, transition_based: bool) -> Automaton:
     g = simplify(nnf(f))
     aps = tuple(sorted(f.atoms()))
-    direct = recurrence_automaton(g, aps)
+    direct = recurrence_automaton(g, aps, transition_based)
     if direct is not None:
         return direct
     if not is_safety_cosafety_combination(g):
-        return translate_dpa(f)
+        return translate_dpa(f, transition_based=transition_based)
     labels = new_manager(aps)
     structure = explore(g, aps, labels)
     structure = minimize(structure, weak_flags(structure, g, labels))
     flags = weak_flags(structure, g, labels)
     n = len(structure.edges)
     if n == 1 and flags[0]:
-        acceptance, marks = Acceptance.all(), None
+        acceptance, marks = Acceptance.all(), [frozenset()]
     else:
         acceptance, marks = Acceptance.buchi(), [frozenset({0} if a else ()) for a in flags]
-    return Automaton(
-        aps=aps,
-        bdd=labels,
-        num_states=n,
-        initial=0,
-        edges=[[(label, dst) for dst, label in sorted(out.items())] for out in structure.edges],
-        acceptance=acceptance,
-        marks=marks,
-        state_names=[str(name) for name in structure.names],
-    )
+    edges = [[(label, dst) for dst, label in sorted(out.items())] for out in structure.edges]
+    names = [str(name) for name in structure.names]
+    if transition_based:  # a cycle stays in one SCC, whose states all have its marks
+        edge_marks = [[marks[q]] * len(out) for q, out in enumerate(edges)]
+        return Automaton(aps, labels, n, 0, edges, acceptance, None, names, edge_marks)
+    return Automaton(aps, labels, n, 0, edges, acceptance, marks, names)

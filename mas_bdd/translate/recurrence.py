@@ -14,6 +14,9 @@ combinations of the b_i, built as BDDs:
 * `FG c1 | … | FG ck` is the complement of `GF !c1 & … & GF !ck`, and `FG c1 & … & FG ck`
   of `GF(!c1 | … | !ck)`: the same automaton read as co-Büchi (a deterministic automaton
   is complemented by complementing its acceptance).
+
+With transition-based acceptance the marked state is not needed: the edge that completes a
+round is marked and goes back to state 1 (k states).
 """
 
 from __future__ import annotations
@@ -29,9 +32,11 @@ _PROPOSITIONAL = frozenset({Op.TRUE, Op.FALSE, Op.AP, Op.NOT, Op.AND, Op.OR, Op.
                             Op.EQUIV, Op.XOR})
 
 
-def recurrence_automaton(g: Formula, aps: tuple[str, ...]) -> Automaton | None:
-    """The automaton above for the NNF formula g over `aps`, or None if g is not a
-    conjunction or disjunction of `G F b` or of `F G b` (b propositional)."""
+def recurrence_automaton(g: Formula, aps: tuple[str, ...], transition_based: bool = False
+                         ) -> Automaton | None:
+    """The automaton above for the NNF formula g over `aps` (marks on edges if
+    `transition_based`), or None if g is not a conjunction or disjunction of `G F b` or of
+    `F G b` (b propositional)."""
     junction = g.op if g.op in (Op.AND, Op.OR) else Op.AND
     terms = _operands(g, junction)
     outer = terms[0].op
@@ -51,7 +56,7 @@ def recurrence_automaton(g: Formula, aps: tuple[str, ...]) -> Automaton | None:
         return None  # left to the general construction (simplify folds these anyway)
     inner = _strongest(inner, labels.false)
     kind = AcceptanceKind.BUCHI if outer is Op.G else AcceptanceKind.COBUCHI
-    return _round_robin(aps, labels, inner, Acceptance(kind, 1), str(g))
+    return _round_robin(aps, labels, inner, Acceptance(kind, 1), str(g), transition_based)
 
 
 def _strongest(waits: list[Any], false: Any) -> list[Any]:
@@ -104,22 +109,29 @@ _BOOLEAN = {Op.AND: lambda x, y: x & y, Op.OR: lambda x, y: x | y,
 
 
 def _round_robin(aps: tuple[str, ...], labels: Any, waits: list[Any], acceptance: Acceptance,
-                 name: str) -> Automaton:
+                 name: str, transition_based: bool) -> Automaton:
     """States 0..k-1 wait for waits[i]; state k (marked) has just completed a round and
-    waits for waits[0]."""
+    waits for waits[0]. Transition-based: the completing edges are marked and go to 0."""
     k = len(waits)
-    edges = []
-    for q in range(k + 1):
+    done = 0 if transition_based else k  # where a completed round goes
+    edges, edge_marks = [], []
+    for q in range(k if transition_based else k + 1):
         start = 0 if q == k else q
-        out = []
+        out, out_marks = [], []
         passed = labels.true  # the letters that get past waits[start..m-1]
         for m in range(start, k):
             stop = passed & ~waits[m]
             if stop != labels.false:
                 out.append((stop, m))
+                out_marks.append(frozenset())
             passed &= waits[m]
         if passed != labels.false:
-            out.append((passed, k))
+            out.append((passed, done))
+            out_marks.append(frozenset({0}))
         edges.append(out)
+        edge_marks.append(out_marks)
+    n = len(edges)
+    if transition_based:
+        return Automaton(aps, labels, n, 0, edges, acceptance, None, [name] * n, edge_marks)
     marks = [frozenset()] * k + [frozenset({0})]
-    return Automaton(aps, labels, k + 1, 0, edges, acceptance, marks, [name] * (k + 1))
+    return Automaton(aps, labels, n, 0, edges, acceptance, marks, [name] * n)
