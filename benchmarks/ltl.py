@@ -1,21 +1,28 @@
 """Benchmark of the native LTL translator: states, acceptance and time on formula families.
 
-Families: `GF p1 & … & GF pn`, `FG p1 | …`, `FG p1 & …` (n = 1…6), nested eventualities
+Families: `GF p1 & … & GF pn`, `GF p1 | …`, `FG p1 | …`, `FG p1 & …` (n = 1…6, 8, 12, 16),
+nested eventualities
 `F(p1 & F(p2 & … F pn))`, conjunctions of responses `G(p1 -> F q1) & …`, until chains
 `p1 U (p2 U (… U pn))`, the specification patterns of Dwyer, Avrunin and Corbett (five
 patterns, five scopes each) and random formulas of tree size 15 over four atoms (`--random`
 of them from each of the `--seeds`, fixed by default). The time of a formula is the median
 over `--runs` translations, each from a fresh parse; a translation that gives up
-(TranslationError) is recorded as an error. Every automaton is validated: deterministic,
-complete, and agreeing with `holds_on_lasso` on random lasso words (disagreements are
-counted and reported).
+(TranslationError) is recorded as an error. Each formula is translated with state-based
+acceptance (timed: what games use) and once with transition-based acceptance (states and
+colours recorded). Every automaton is validated: deterministic, complete, and agreeing
+with `holds_on_lasso` on random lasso words (disagreements are counted and reported).
+
+Spot's sizes: with `--spot-sizes FILE` (JSON: formula -> states of Spot's `ltl2tgba -D -P`,
+transition-based, and of `ltl2tgba -D -P -C`, completed as ours are) the tables show them
+beside ours and the summary totals; `--make-spot-sizes LTL2TGBA` writes that file by
+running the given binary (built outside the repository) on every formula.
 
 Writes `<out>/ltl.json` (machine, every formula with its runs) and `<out>/ltl.md`
 (a table per family, a summary, the five slowest formulas). With `--baseline OLD.json` (the
 results of another checkout, measured in the same sitting) the tables show its states and
 times beside these, and the summary the median ratio of times.
 
-    python benchmarks/ltl.py --runs 3
+    python benchmarks/ltl.py --runs 3 --spot-sizes benchmarks/results/spot_sizes.json
     python benchmarks/ltl.py --quick --out /tmp/ltl
     python benchmarks/ltl.py --runs 1 --seeds 0-5 --out /tmp/sweep   # 600 random formulas
     python /tmp/old/benchmarks/ltl.py --out /tmp/old-results && \
@@ -32,6 +39,7 @@ import platform
 import random
 import signal
 import statistics
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -57,6 +65,10 @@ def _gf_and(n: int) -> str:
 
 def _fg_or(n: int) -> str:
     return " | ".join(f"FG p{i}" for i in range(1, n + 1))
+
+
+def _gf_or(n: int) -> str:
+    return " | ".join(f"GF p{i}" for i in range(1, n + 1))
 
 
 def _fg_and(n: int) -> str:
@@ -149,10 +161,12 @@ def families(quick: bool, random_count: int, seeds: list[int]
              ) -> dict[str, list[tuple[str, str]]]:
     """Family name -> (label, formula text) pairs."""
     ns = range(1, 4) if quick else range(1, 7)
+    wide = ns if quick else [*ns, 8, 12, 16]
     out = {
-        "GF p1 & … & GF pn": [(f"n={n}", _gf_and(n)) for n in ns],
-        "FG p1 | … | FG pn": [(f"n={n}", _fg_or(n)) for n in ns],
-        "FG p1 & … & FG pn": [(f"n={n}", _fg_and(n)) for n in ns],
+        "GF p1 & … & GF pn": [(f"n={n}", _gf_and(n)) for n in wide],
+        "GF p1 | … | GF pn": [(f"n={n}", _gf_or(n)) for n in wide],
+        "FG p1 | … | FG pn": [(f"n={n}", _fg_or(n)) for n in wide],
+        "FG p1 & … & FG pn": [(f"n={n}", _fg_and(n)) for n in wide],
         "F(p1 & F(p2 & … F pn))": [(f"n={n}", _f_nested(n)) for n in ns],
         "G(p1 -> F q1) & …": [(f"n={n}", _responses(n)) for n in ns[:4]],
         "p1 U (p2 U (… U pn))": [(f"n={n}", _until_chain(n)) for n in ns],
@@ -226,6 +240,17 @@ def measure(text: str, runs: int, timeout: float, lassos: int, seed: int) -> dic
     record["sets"] = aut.acceptance.num_sets
     record["acceptance"] = str(aut.acceptance)
     record["problems"] = validate(aut, text, lassos, seed)
+    try:
+        signal.setitimer(signal.ITIMER_REAL, timeout)
+        edges = translate(parse(text), transition_based=True)
+    except (_Timeout, TranslationError):
+        return record
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+    record["tb_states"] = edges.num_states
+    record["tb_sets"] = edges.acceptance.num_sets
+    record["problems"] += [f"transition-based: {p}"
+                           for p in validate(edges, text, lassos, seed + 1)]
     return record
 
 
@@ -296,10 +321,16 @@ def write_markdown(path: Path, result: dict[str, Any]) -> None:
     ]
     before = result.get("baseline")
     extra = " states before | ms before |" if before else ""
+    lines += ["Columns: states and acceptance with state-based marks (what games use), the "
+              "time of that translation; states and colours with transition-based marks "
+              "(tb); Spot's `ltl2tgba -D -P` states (transition-based, incomplete) and with "
+              "`-C` (complete, as ours) where `--spot-sizes` gives them.", ""]
     for family, records in result["families"].items():
         lines += [f"## {family}", "",
-                  f"| | formula | states | acceptance | ms |{extra} problems |",
-                  "|---|---|---:|---|---:|" + ("---:|---:|" if before else "") + "---|"]
+                  f"| | formula | states | acceptance | ms | tb states | tb colours | Spot | "
+                  f"Spot -C |{extra} problems |",
+                  "|---|---|---:|---|---:|---:|---:|---:|---:|"
+                  + ("---:|---:|" if before else "") + "---|"]
         for r in records:
             problems = "; ".join(r.get("problems", [])) or ""
             old = ""
@@ -308,7 +339,9 @@ def write_markdown(path: Path, result: dict[str, Any]) -> None:
                 old = f" {b.get('states', '')} | {_ms(b.get('time'))} |"
             lines.append(
                 f"| {r['label']} | `{_cell(r['formula'])}` | "
-                f"{r.get('states', '')} | {r.get('acceptance', '')} | {_time_cell(r)} |{old} "
+                f"{r.get('states', '')} | {r.get('acceptance', '')} | {_time_cell(r)} | "
+                f"{r.get('tb_states', '')} | {r.get('tb_sets', '')} | "
+                f"{r.get('spot_states', '')} | {r.get('spot_complete_states', '')} |{old} "
                 f"{problems} |"
             )
         lines.append("")
@@ -322,12 +355,53 @@ def write_markdown(path: Path, result: dict[str, Any]) -> None:
                   f"{before['median_ratio']:.2f}; timeouts before: {before['timeouts']}."]
         lines += ["", header[0].format("before"), header[1]]
         lines += [_summary_row(name, s) for name, s in before["summary"].items()]
+    sizes = result.get("spot_totals")
+    if sizes:
+        lines += ["", "## States against Spot", "",
+                  f"Over the {sizes['formulas']} formulas Spot translated: transition-based "
+                  f"{sizes['tb']} states in all against Spot's {sizes['spot']} (`-D -P`) and "
+                  f"{sizes['spot_complete']} (`-D -P -C`); state-based {sizes['sb']}. Formulas "
+                  f"above Spot's `-C` size: {sizes['above']}; above twice it: "
+                  f"{sizes['above_2x']} ({', '.join(f'`{_cell(t)}`' for t in sizes['worst'])})."]
     lines += ["", "## Slowest five", "", "| family | formula | states | ms |",
               "|---|---|---:|---:|"]
     for r in result["slowest"]:
         lines.append(f"| {_cell(r['family'])} | `{_cell(r['formula'])}` | "
                      f"{r.get('states', '')} | {_ms(r['time'])} |")
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+def _random_args(args: argparse.Namespace) -> tuple[int, list[int]]:
+    count = args.random if args.random is not None else 10 if args.quick else 100
+    return count, args.seeds
+
+
+def spot_sizes(binary: str, texts: list[str]) -> dict[str, dict[str, int]]:
+    """Spot's state counts for each formula (`-D -P`, and `-D -P -C`), by running it."""
+    out = {}
+    for text in dict.fromkeys(texts):
+        sizes = []
+        for extra in ([], ["-C"]):
+            done = subprocess.run([binary, "-D", "-P", *extra, "--stats=%s", "-f", text],
+                                  capture_output=True, text=True, check=True, timeout=600)
+            sizes.append(int(done.stdout.split()[0]))
+        out[text] = {"states": sizes[0], "complete_states": sizes[1]}
+    return out
+
+
+def _spot_totals(records: list[dict[str, Any]]) -> dict[str, Any] | None:
+    """Totals of our states (transition-based and state-based) against Spot's."""
+    both = [r for r in records if "spot_states" in r and "tb_states" in r]
+    if not both:
+        return None
+    above_2x = [r for r in both if r["tb_states"] > 2 * r["spot_complete_states"]]
+    worst = sorted(above_2x, key=lambda r: -r["tb_states"] / r["spot_complete_states"])[:5]
+    return {"formulas": len(both), "tb": sum(r["tb_states"] for r in both),
+            "sb": sum(r["states"] for r in both),
+            "spot": sum(r["spot_states"] for r in both),
+            "spot_complete": sum(r["spot_complete_states"] for r in both),
+            "above": sum(r["tb_states"] > r["spot_complete_states"] for r in both),
+            "above_2x": len(above_2x), "worst": [r["formula"] for r in worst]}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -341,8 +415,19 @@ def main(argv: list[str] | None = None) -> int:
                     help=f"random formula seeds: 2024, 0-5 or 1,4,9 (default {RANDOM_SEED})")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
     ap.add_argument("--baseline", type=Path, help="ltl.json of another checkout to compare")
+    ap.add_argument("--spot-sizes", type=Path, help="JSON of Spot's sizes to show beside ours")
+    ap.add_argument("--make-spot-sizes", metavar="LTL2TGBA",
+                    help="write --spot-sizes (default results/spot_sizes.json) with this binary")
     args = ap.parse_args(argv)
-    random_count = args.random if args.random is not None else 10 if args.quick else 100
+    if args.make_spot_sizes:
+        path = args.spot_sizes or args.out / "spot_sizes.json"
+        texts = [t for items in families(args.quick, *_random_args(args)).values()
+                 for _, t in items]
+        path.write_text(json.dumps(spot_sizes(args.make_spot_sizes, texts), indent=1) + "\n",
+                        encoding="utf-8")
+        return 0
+    random_count = _random_args(args)[0]
+    spot = json.loads(args.spot_sizes.read_text(encoding="utf-8")) if args.spot_sizes else {}
 
     result: dict[str, Any] = {
         "date": _dt.datetime.now().isoformat(timespec="seconds"),
@@ -357,6 +442,9 @@ def main(argv: list[str] | None = None) -> int:
         records = []
         for k, (label, text) in enumerate(items):
             r = {"label": label, **measure(text, args.runs, args.timeout, args.lassos, k)}
+            if text in spot:
+                r["spot_states"] = spot[text]["states"]
+                r["spot_complete_states"] = spot[text]["complete_states"]
             records.append(r)
             everything.append({"family": family, **r})
             print(f"{family:28} {label:28} {_time_cell(r):>9} ms  {r.get('states', '-'):>4} "
@@ -368,6 +456,7 @@ def main(argv: list[str] | None = None) -> int:
         "random": _summary(result["families"][random_family]),
         "all": _summary(everything),
     }
+    result["spot_totals"] = _spot_totals(everything)
     timed = [r for r in everything if r["time"] is not None]
     result["slowest"] = sorted(timed, key=lambda r: -r["time"])[:5]
     if args.baseline:

@@ -51,11 +51,12 @@ destination, so labels partition `true`.
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 from itertools import repeat
 from typing import Any
 
 from ..automata import Acceptance, AcceptanceKind, Automaton, new_manager
-from ..ltl import Formula, Op, neg, nnf, simplify
+from ..ltl import Formula, Op, conj, disj, neg, nnf, simplify
 from .dpa_af import AfEngine
 from .dpa_edges import cycle_edge_colours, reduce_edge_colours, split
 from .dpa_master import Component, Jumps, includes
@@ -83,12 +84,12 @@ def translate_dpa(formula: Formula, max_states: int = MAX_STATES,
     """A deterministic, complete automaton with parity (or simpler) acceptance, on
     transitions if `transition_based`, else on states.
 
-    The construction colours transitions; the state-based automaton splits each state of
-    the reduced transition-based one by the colour of the edge entering it, and is reduced
-    again. A top-level conjunction or disjunction is translated operand by operand and
-    combined by `dpa_product` when the acceptance allows; the monolithic construction may
-    then still finish within `RIVAL_FACTOR` times the product's size, and the smaller
-    automaton is kept. The monolithic construction runs on the formula and on its negation
+    The construction colours transitions; the state-based automaton splits each state by
+    the colour of the edge entering it. Each is then reduced (`_reduced`). A top-level
+    conjunction or disjunction is translated operand by operand and combined by
+    `dpa_product` when the acceptance allows; the monolithic construction may then still
+    finish within `RIVAL_FACTOR` times the product's size, and the smaller automaton is
+    kept. The monolithic construction runs on the formula and on its negation
     side by side (complementing a deterministic min-parity automaton shifts every colour by
     one), in rounds of doubling size, until one is complete; the other may then finish
     within `RIVAL_FACTOR` times its size, and the smaller of the two reduced automata is
@@ -97,53 +98,56 @@ def translate_dpa(formula: Formula, max_states: int = MAX_STATES,
     TranslationError if both sides exceed `max_states` DPA states.
     """
     aps = tuple(sorted(formula.atoms()))
-    got = _explicit(simplify(nnf(formula, keep_xor=True)), aps, max_states)
+    got = _explicit(simplify(nnf(formula, keep_xor=True)), aps, max_states, transition_based)
     if got is None:
         raise TranslationError(f"the DPA construction exceeded {max_states} states")
-    succ, colour, names = got[0 if transition_based else 1]
+    succ, colour, names = got
     return _automaton(aps, succ, colour, [str(n) for n in names], transition_based)
 
 
-Forms = tuple[Explicit, Explicit]
-"""The smallest reduced automata found, transition-based and state-based (in the state-based
-one every edge of a state has the state's colour)."""
-
-
-def _explicit(g: Formula, aps: tuple[str, ...], max_states: int) -> Forms | None:
-    """The reduced explicit automata of the NNF formula g over the letters of `aps`, or
-    None beyond `max_states` DPA states."""
-    forms = None
+def _explicit(g: Formula, aps: tuple[str, ...], max_states: int, edges: bool
+              ) -> Explicit | None:
+    """The reduced explicit automaton of the NNF formula g over the letters of `aps`,
+    transition-based if `edges` else state-based (every edge of a state has its colour),
+    or None beyond `max_states` DPA states."""
+    product = None
+    g = _distributed(g)
     if g.op is Op.AND or g.op is Op.OR:
-        factors = [_explicit(h, aps, max_states) for h in _operands(g, g.op)]
+        factors = [_explicit(h, aps, max_states, edges) for h in _operands(g, g.op)]
         if all(f is not None for f in factors):
             combine = conjunction if g.op is Op.AND else disjunction
-            # the product of either form of the factors, a state's colour read on the
-            # edges entering it in the state-based one
-            either = ([f[0] for f in factors],  # type: ignore[index]
-                      [_entering(f[1]) for f in factors])  # type: ignore[index]
-            for form in either:
-                product = combine(form, max_states)
-                if product is not None:
-                    got = _forms(*product)
-                    forms = got if forms is None else _smaller(forms, got)
-    if forms is not None:
-        whole = _race(g, aps, min(max_states, RIVAL_FACTOR * len(forms[0][0])))
-        return forms if whole is None else _smaller(whole, forms)
-    return _race(g, aps, max_states)
+            join = _joined(conj if g.op is Op.AND else disj)
+            # a state-based factor's colours are read on the edges entering its states
+            parts = factors if edges else [_entering(f) for f in factors]  # type: ignore[arg-type]
+            raw = combine(parts, max_states, join)  # type: ignore[arg-type]
+            product = None if raw is None else _form(*raw, edges)
+    if product is not None:
+        whole = _race(g, aps, min(max_states, RIVAL_FACTOR * len(product[0])), edges)
+        return product if whole is None else min((whole, product), key=_size)
+    return _race(g, aps, max_states, edges)
 
 
-def _forms(succ: list[list[int]], colour: list[list[int]], names: list[Formula]) -> Forms:
-    """The reduced transition-based automaton of an explicit one, and the smaller reduced
-    state-based automaton of splitting it (`split`) before or after that reduction."""
-    tb_succ, tb_colour, origin = _reduced(succ, colour, _recolour_edges)
-    tb = (tb_succ, [list(row) for row in tb_colour], [names[o] for o in origin])
-    candidates = []
-    for s, c, n in ((succ, colour, names), tb):
-        split_succ, split_colour, parts = split(s, c, 0)
-        split_succ, state_colour, origin = _reduced(split_succ, split_colour, reduce_colours)
-        candidates.append((split_succ, [[x] * len(split_succ[0]) for x in state_colour],
-                           [n[parts[o]] for o in origin]))
-    return tb, min(candidates, key=_size)
+def _distributed(g: Formula) -> Formula:
+    """G(x & y) as G x & G y and F(x | y) as F x | F y, so that the conjuncts are
+    translated one by one (`G((p0 -> F p1) & (p2 -> F p3))`: 6 states, not 13)."""
+    junction = {Op.G: Op.AND, Op.F: Op.OR}.get(g.op)
+    if junction is None or g.args[0].op is not junction:
+        return g
+    parts = [simplify(Formula(g.op, (h,))) for h in _operands(g.args[0], junction)]
+    return (conj if junction is Op.AND else disj)(*parts)
+
+
+def _form(succ: list[list[int]], colour: list[list[int]], names: list, edges: bool
+          ) -> Explicit:
+    """The reduced automaton of the transition-coloured one: transition-based, or
+    state-based after splitting each state by the colour of the edge entering it."""
+    if edges:
+        succ, reduced, origin = _reduced(succ, colour, _recolour_edges)
+        return succ, [list(row) for row in reduced], [names[o] for o in origin]
+    succ, state_colour, parts = split(succ, colour, 0)
+    succ, state_colour, origin = _reduced(succ, state_colour, reduce_colours)
+    return (succ, [[c] * len(succ[0]) for c in state_colour],
+            [names[parts[o]] for o in origin])
 
 
 def _entering(a: Explicit) -> Explicit:
@@ -153,9 +157,28 @@ def _entering(a: Explicit) -> Explicit:
     return succ, [[colour[d][0] for d in row] for row in succ], names
 
 
-def _smaller(a: Forms, b: Forms) -> Forms:
-    """Per form, the smaller of the two (the first on a tie)."""
-    return min(a[0], b[0], key=_size), min(a[1], b[1], key=_size)
+class _Name:
+    """A state's residual formula, made only when printed: most states of the automata
+    built here are merged or dropped before that."""
+
+    __slots__ = ("_make", "_formula")
+
+    def __init__(self, make: Callable[[], Formula]) -> None:
+        self._make = make
+        self._formula: Formula | None = None
+
+    def formula(self) -> Formula:
+        if self._formula is None:
+            self._formula = self._make()
+        return self._formula
+
+    def __str__(self) -> str:
+        return str(self.formula())
+
+
+def _joined(join: Callable[..., Formula]) -> Callable[..., _Name]:
+    """`join` (conj or disj) of the factors' names, as a name made when printed."""
+    return lambda *parts: _Name(lambda: join(*(p.formula() for p in parts)))
 
 
 def _operands(g: Formula, op: Op) -> list[Formula]:
@@ -169,7 +192,8 @@ def _size(a: Explicit) -> tuple[int, int]:
     return len(a[0]), len({c for row in a[1] for c in row})
 
 
-def _race(g: Formula, aps: tuple[str, ...], max_states: int) -> Forms | None:
+def _race(g: Formula, aps: tuple[str, ...], max_states: int, edges: bool
+          ) -> Explicit | None:
     """The construction on g and on its negation side by side (see `translate_dpa`); None
     if both exceed `max_states` DPA states."""
     sides = [_Builder(simplify(nnf(f, keep_xor=True)), aps) for f in (g, neg(g))]
@@ -180,16 +204,16 @@ def _race(g: Formula, aps: tuple[str, ...], max_states: int) -> Forms | None:
         limit = min(2 * limit, max_states)
     first = next(k for k, b in enumerate(sides) if b.done)
     sides[1 - first].expand(min(max_states, RIVAL_FACTOR * len(sides[first].macros)))
-    best: Forms | None = None
+    candidates = []
     for k, b in enumerate(sides):
         if b.done:
             succ, colour, masters = b.transitions()
             if k == 1:  # the negation's side: complement, and so the residuals
                 colour = complement(colour)
                 masters = [~m for m in masters]
-            forms = _forms(succ, colour, [b.engine.to_formula(m) for m in masters])
-            best = forms if best is None else _smaller(best, forms)
-    return best
+            names = [_Name(partial(b.engine.to_formula, m)) for m in masters]
+            candidates.append(_form(succ, colour, names, edges))
+    return min(candidates, key=_size)
 
 
 def _reduced(succ: list[list[int]], colour: list, recolour: Callable[[Any, Any], list]

@@ -21,6 +21,7 @@ monolithic construction.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import Any
 
 from ..ltl import Formula, conj, disj
 from .dpa_reduce import sccs
@@ -30,16 +31,18 @@ __all__ = ["Explicit", "complement", "conjunction", "disjunction"]
 Explicit = tuple[list[list[int]], list[list[int]], list[Formula]]
 
 
-def conjunction(factors: Sequence[Explicit], max_states: int) -> Explicit | None:
+def conjunction(factors: Sequence[Explicit], max_states: int,
+                join: Callable[..., Any] = conj) -> Explicit | None:
     """The product automaton of the conjunction, or None (acceptance not simple, or more
-    than `max_states` states)."""
-    return _combine(factors, max_states, conj)
+    than `max_states` states); a product state's name is `join` of its factors' names."""
+    return _combine(factors, max_states, join)
 
 
-def disjunction(factors: Sequence[Explicit], max_states: int) -> Explicit | None:
+def disjunction(factors: Sequence[Explicit], max_states: int,
+                join: Callable[..., Any] = disj) -> Explicit | None:
     """The product automaton of the disjunction (the dual of `conjunction`), or None."""
     duals = [(s, complement(col), names) for s, col, names in factors]
-    got = _combine(duals, max_states, disj)
+    got = _combine(duals, max_states, join)
     if got is None:
         return None
     succ, colour, names = got
@@ -52,7 +55,7 @@ def complement(colour: list[list[int]]) -> list[list[int]]:
 
 
 def _combine(factors: Sequence[Explicit], max_states: int,
-             join: Callable[..., Formula]) -> Explicit | None:
+             join: Callable[..., Any]) -> Explicit | None:
     for kind in ("buchi", "cobuchi"):
         colours = [_as_kind(s, c, kind) for s, c, _ in factors]
         if all(c is not None for c in colours):
@@ -87,7 +90,7 @@ def _weak(succ: list[list[int]], colour: list[list[int]]) -> bool:
 
 
 def _product(succs: list[list[list[int]]], colours: list[list[list[int]]],
-             names: list[list[Formula]], kind: str, join: Callable[..., Formula],
+             names: list[list[Any]], kind: str, join: Callable[..., Any],
              max_states: int) -> Explicit | None:
     k = len(succs)
     nletters = len(succs[0][0])
