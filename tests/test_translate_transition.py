@@ -42,7 +42,8 @@ def test_both_forms_against_semantics(seed):
 @pytest.mark.parametrize(("text", "edges", "states"), [
     ("GF a", 1, 2), ("FG a", 1, 2), ("GF a & GF b", 2, 3), ("FG a | FG b", 2, 3),
     ("GF a & GF b & GF c", 3, 4), ("G(a -> F b)", 2, 2),
-    ("G((a -> F b) & (c -> F b))", 2, 2), ("GF a -> GF b", 3, 3),
+    ("G((a -> F b) & (c -> F b))", 2, 2), ("GF a -> GF b", 1, 3), ("G a & GF b", 2, 3),
+    ("G((p0 -> F p1) & (p2 -> F p3))", 5, 6),
 ])
 def test_transition_based_sizes(text, edges, states):
     assert translate(text, transition_based=True).num_states == edges

@@ -9,7 +9,11 @@ form, for callers that need state-based acceptance).
 * `reduce_edge_colours`: the fewest colours keeping the parity of the least colour of
   every cycle (Carton & Maceiras's recursion on SCCs, removing the least-coloured edges of
   an SCC at each level instead of its least-coloured states), shifted as in
-  `dpa_reduce.reduce_colours`. Edges on no cycle get the least colour in use.
+  `dpa_reduce.reduce_colours`. Edges on no cycle get the least colour in use. Then states
+  with the same successors are given the same colours where raising some allows it: an
+  edge u -> v of colour c may take a higher colour when every path from v back to u has
+  an edge of colour c or less, for then no cycle changes its least colour (the initial
+  state of `GF a` colours `!a` like `a`; raised, it merges with the other state).
 * `bisimulation_quotient` and `merge_transients` of `dpa_reduce` apply unchanged when each
   state's "colour" is its row of edge colours as a tuple.
 """
@@ -86,7 +90,58 @@ def reduce_edge_colours(succ: Sequence[Sequence[int]], colour: Sequence[Sequence
         if g in new:
             for li in g[3]:
                 out[g[0]][li] = new[g]
-    return out
+    return _align(succ, out)
+
+
+def _align(succ: Sequence[Sequence[int]], colour: list[list[int]]) -> list[list[int]]:
+    """States with the same successor row get the same colour row where raising colours
+    (`_can_raise`, one edge at a time) allows it, greedily in state order."""
+    classes: dict[tuple[int, ...], list[list[int]]] = {}
+    for q, row in enumerate(succ):
+        options = classes.setdefault(tuple(row), [])
+        for members in options:
+            if _match(succ, colour, members, q):
+                members.append(q)
+                break
+        else:
+            options.append([q])
+    return colour
+
+
+def _match(succ: Sequence[Sequence[int]], colour: list[list[int]], members: list[int],
+           q: int) -> bool:
+    """Raise colours so that q's row equals the row the `members` share; undone (False)
+    when some raise is not allowed."""
+    done: list[tuple[int, int, int]] = []
+    for li, (a, b) in enumerate(zip(colour[members[0]], colour[q], strict=True)):
+        if a == b:
+            continue
+        for p in (members if b > a else [q]):
+            if not _can_raise(succ, colour, p, li):
+                for r, lj, old in reversed(done):
+                    colour[r][lj] = old
+                return False
+            done.append((p, li, colour[p][li]))
+            colour[p][li] = max(a, b)
+    return True
+
+
+def _can_raise(succ: Sequence[Sequence[int]], colour: list[list[int]], p: int, li: int
+               ) -> bool:
+    """Whether the edge of p on letter li lies on no cycle whose other edges all have
+    higher colours (then raising it changes no cycle's least colour)."""
+    c = colour[p][li]
+    start = succ[p][li]
+    seen, stack = {start}, [start]
+    while stack:
+        u = stack.pop()
+        if u == p:
+            return False
+        for d, cd in zip(succ[u], colour[u], strict=True):
+            if cd > c and d not in seen:
+                seen.add(d)
+                stack.append(d)
+    return True
 
 
 def cycle_edge_colours(succ: Sequence[Sequence[int]], colour: Sequence[Sequence[int]]
