@@ -3,6 +3,7 @@ forms, HOA and JSON round trips, and what games get."""
 
 import random
 
+import networkx as nx
 import pytest
 
 from mas_bdd.automata import for_games, from_hoa, from_json, to_hoa, to_json
@@ -68,6 +69,58 @@ def test_round_trips_and_games_keep_the_language():
             expected = holds_on_lasso(f, prefix, loop)
             for aut in (back, json_back, game):
                 assert aut.accepts_lasso(prefix, loop) == expected, (text, prefix, loop)
+
+
+def differ(a1, a2):
+    """Whether two deterministic complete automata over the same atoms accept different
+    languages, decided exactly: some reachable cycle of their product has an even least
+    colour in one and an odd one in the other. Such a cycle exists iff for some e and o
+    of opposite parities, the product's edges whose colours are at least e (first
+    automaton) and at least o (second) have an SCC holding an edge of colour e and one of
+    colour o. Colours are min-even state colours of the state-based forms."""
+    s1, s2 = a1.state_based(), a2.state_based()
+    c1, c2 = s1.min_even_colours(), s2.min_even_colours()
+    aps = s1.aps
+    letters = [frozenset(p for k, p in enumerate(aps) if i >> k & 1) for i in range(2 ** len(aps))]
+    start = (s1.initial, s2.initial)
+    edges, seen, todo = [], {start}, [start]
+    while todo:
+        p, q = todo.pop()
+        for letter in letters:
+            d = (s1.step(p, letter), s2.step(q, letter))
+            edges.append(((p, q), d, c1[p], c2[q]))
+            if d not in seen:
+                seen.add(d)
+                todo.append(d)
+    for e in set(c1):
+        for o in set(c2):
+            if e % 2 == o % 2:
+                continue
+            g = nx.DiGraph()
+            g.add_edges_from((u, v, {"c": (x, y)}) for u, v, x, y in edges if x >= e and y >= o)
+            for comp in nx.strongly_connected_components(g):
+                inside = [d["c"] for u, v, d in g.edges(comp, data=True) if v in comp]
+                if any(x == e for x, _ in inside) and any(y == o for _, y in inside):
+                    return True
+    return False
+
+
+def test_the_exact_comparison_tells_languages_apart():
+    assert differ(translate("GF a"), translate("FG a"))
+    assert differ(translate("G(a -> F b)"), translate("G(a -> X F b)"))
+    assert not differ(translate("GF a"), translate("GF a", transition_based=True))
+    assert not differ(translate("GF a & GF b"), translate("G F(a & X F b)"))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_transition_based_reductions_keep_the_language_exactly(seed):
+    # the state-based automaton is the previous construction; the transition-based one
+    # went through the new reductions (edge colours, alignment, products on edges)
+    rng = random.Random(100 + seed)
+    for _ in range(15):
+        f = random_formula(rng, rng.randint(4, 13), ATOMS)
+        for g in (f, neg(f)):
+            assert not differ(translate(g), translate(g, transition_based=True)), str(g)
 
 
 def test_state_marks_and_edge_marks_do_not_mix():
