@@ -12,8 +12,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-import networkx as nx
-
+from .dpa_reduce import sccs
 from .progression import Structure
 
 __all__ = ["minimize"]
@@ -26,21 +25,31 @@ def minimize(s: Structure, flags: Sequence[bool]) -> Structure:
     keeps the name of its first state.
     """
     n = len(s.edges)
-    pairs = nx.DiGraph()
-    pairs.add_nodes_from((p, q) for p in range(n) for q in range(p + 1, n))
-    for p, q in list(pairs.nodes):
-        for dp, lp in s.edges[p].items():
-            for dq, lq in s.edges[q].items():
-                if dp != dq and lp & lq != lp.bdd.false:
-                    pairs.add_edge((p, q), (min(dp, dq), max(dp, dq)))
+    rows = _rows(s)
+    after: dict[tuple[int, int], set[tuple[int, int]]] = {}  # the pairs' product graph
+    for p in range(n):
+        for q in range(p + 1, n):
+            if rows is not None:  # per letter: cheaper than intersecting every two labels
+                steps = set(zip(rows[p], rows[q], strict=True))
+            else:
+                steps = {(dp, dq) for dp, lp in s.edges[p].items()
+                         for dq, lq in s.edges[q].items() if lp & lq != lp.bdd.false}
+            after[(p, q)] = {(min(dp, dq), max(dp, dq)) for dp, dq in steps if dp != dq}
+    number = {pair: k for k, pair in enumerate(after)}
+    graph = [[number[d] for d in after[pair]] for pair in after]
+    pairs = list(after)
     bad = set()
-    for scc in nx.strongly_connected_components(pairs):
-        p, q = pair = next(iter(scc))
-        if flags[p] != flags[q] and (len(scc) > 1 or pairs.has_edge(pair, pair)):
-            bad.update(scc)
+    for comp in sccs(graph, range(len(graph))):
+        p, q = pairs[comp[0]]
+        if flags[p] != flags[q] and (len(comp) > 1 or comp[0] in graph[comp[0]]):
+            bad.update(pairs[k] for k in comp)
+    before: dict[tuple[int, int], list[tuple[int, int]]] = {}
+    for pair, successors in after.items():
+        for d in successors:
+            before.setdefault(d, []).append(pair)
     distinct, pending = set(bad), list(bad)
     while pending:  # every pair that can reach a distinguishing cycle
-        for pred in pairs.predecessors(pending.pop()):
+        for pred in before.get(pending.pop(), ()):
             if pred not in distinct:
                 distinct.add(pred)
                 pending.append(pred)
@@ -60,3 +69,27 @@ def minimize(s: Structure, flags: Sequence[bool]) -> Structure:
             out[d] = out[d] | label if d in out else label
         edges.append(out)
     return Structure(edges, [s.names[r] for r in first])
+
+
+MAX_LETTERS = 256
+"""Up to this many letters the pairs' successors are found letter by letter."""
+
+
+def _rows(s: Structure) -> list[list[int]] | None:
+    """Per state, its successor on each letter (None beyond `MAX_LETTERS` letters)."""
+    some = next((label for out in s.edges for label in out.values()), None)
+    if some is None:
+        return None
+    bdd = some.bdd
+    names = sorted(bdd.vars)
+    if 2 ** len(names) > MAX_LETTERS:
+        return None
+    bit = {v: 1 << k for k, v in enumerate(names)}
+    rows = []
+    for out in s.edges:
+        row = [0] * 2 ** len(names)
+        for d, label in out.items():
+            for letter in bdd.pick_iter(label, care_vars=names):
+                row[sum(bit[v] for v, value in letter.items() if value)] = d
+        rows.append(row)
+    return rows
