@@ -1,6 +1,7 @@
 """Parser and printer: operators, aliases, Spot's precedences, atoms, round trip, errors."""
 
 import random
+import re
 
 import pytest
 from hypothesis import given, settings
@@ -331,3 +332,48 @@ def test_equal_formulas_are_one_object():
     import pickle
 
     assert pickle.loads(pickle.dumps(f)) is f
+
+
+# Spot's documented lexical rule for atoms (its manual, "Spot's syntax for LTL"): an
+# atomic proposition is a word of letters, digits, `_` and `.` not starting with a digit,
+# and not starting with F, G or X unless a digit follows; `true`, `false` (any case),
+# `xor`, and the one-letter U, R, V, W, M are keywords; anything else is double-quoted.
+_SPOT_ATOM = re.compile(r"(?:[a-zA-EH-WYZ_.]|[FGX][0-9])[a-zA-Z0-9_.]*\Z")
+_SPOT_KEYWORDS = {"xor", "U", "R", "V", "W", "M", "F", "G", "X", "first_match"}
+_WORD_OR_QUOTED = re.compile(r'"(?:\\.|[^"\\])*"|[A-Za-z0-9_.]+')
+
+
+def _atoms_in_print_order(f):
+    if f.op is Op.AP:
+        return [f.name]
+    return [n for a in f.args for n in _atoms_in_print_order(a)]
+
+
+def _spot_reads(word):
+    """What Spot's documented rule makes of a bare word: ("atom", name), ("op", word),
+    ("const", word), or None when it would not be one token."""
+    if word in ("0", "1") or word.lower() in ("true", "false"):
+        return ("const", word)
+    if word in _SPOT_KEYWORDS:
+        return ("op", word)
+    if _SPOT_ATOM.match(word):
+        return ("atom", word)
+    return None
+
+
+@settings(max_examples=300, deadline=None)
+@given(formulas)
+def test_printed_words_are_read_by_spots_documented_rule_as_meant(f):
+    text = str(f)
+    atoms = []
+    for word in _WORD_OR_QUOTED.findall(text):
+        if word.startswith('"'):
+            atoms.append(word[1:-1].replace('\\"', '"').replace("\\\\", "\\"))
+            continue
+        kind = _spot_reads(word)
+        assert kind is not None, (text, word)
+        if kind[0] == "atom":
+            atoms.append(word)
+        else:  # an operator or constant word is never glued to another word
+            assert kind[1] in _SPOT_KEYWORDS | {"true", "false"}, (text, word)
+    assert atoms == _atoms_in_print_order(f), text
