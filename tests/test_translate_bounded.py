@@ -159,3 +159,13 @@ def test_only_the_families_take_the_direct_construction():
     for t in ["GF a & FG b", "GF a & G b", "GF(a U b)", "G F X a", "F G a & GF b"]:
         assert recurrence_automaton(parse(t), ("a", "b")) is None, t
     assert set(OPERATORS) >= {Op.G, Op.F}
+
+
+def test_a_formula_deeper_than_the_translator_takes_is_refused():
+    from mas_bdd.translate import TranslationError
+    from mas_bdd.translate.native import MAX_HEIGHT
+
+    deep = parse("X[1000] " * (MAX_HEIGHT // 1000 + 1) + "a")
+    with pytest.raises(TranslationError, match=f"at most {MAX_HEIGHT}"):
+        translate(deep)
+    assert translate("X[300] a").num_states == 303  # deeper than the default stack allows
