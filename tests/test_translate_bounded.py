@@ -168,4 +168,16 @@ def test_a_formula_deeper_than_the_translator_takes_is_refused():
     deep = parse("X[1000] " * (MAX_HEIGHT // 1000 + 1) + "a")
     with pytest.raises(TranslationError, match=f"at most {MAX_HEIGHT}"):
         translate(deep)
-    assert translate("X[300] a").num_states == 303  # deeper than the default stack allows
+
+
+
+def test_deep_expansions_get_the_recursion_they_need():
+    import inspect
+    import sys
+
+    old = sys.getrecursionlimit()
+    sys.setrecursionlimit(len(inspect.stack()) + 200)  # what F[0..60] a exceeds without
+    try:
+        assert translate("F[0..60] a").num_states == 63
+    finally:
+        sys.setrecursionlimit(old)
