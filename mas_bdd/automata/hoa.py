@@ -25,11 +25,12 @@ Format: https://adl.github.io/hoaf/ (the `ltl2tgba`/Owl output style). What we r
   `properties:`, `tool:`, `name:` and other lower-case header items are ignored. An unknown
   upper-case header item changes the meaning of the automaton (HOA's rule) and is an error.
 
-What we write: one `State:` per state with its name and marks, explicit labels over AP
-indices (an irredundant sum of products), `acc-name:` with the matching `Acceptance:`
-formula, and `properties:` with `trans-labels explicit-labels state-acc` plus `colored`,
-`complete` and `deterministic` where they hold. `from_hoa(to_hoa(a))` has the states,
-edges, labels, marks, names and acceptance of `a`.
+What we write: one `State:` per state with its name and marks (on the edges instead for
+transition-based automata), explicit labels over AP indices (an irredundant sum of
+products), `acc-name:` with the matching `Acceptance:` formula, and `properties:` with
+`trans-labels explicit-labels`, `state-acc` or `trans-acc`, plus `colored`, `complete` and
+`deterministic` where they hold. `from_hoa(to_hoa(a))` has the states, edges, labels,
+marks, names and acceptance of `a` (a transition-based `a` comes back split as above).
 """
 
 from __future__ import annotations
