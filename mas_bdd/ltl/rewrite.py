@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from enum import Enum
+from functools import lru_cache
 
 from .formula import FALSE, TRUE, Formula, Op
 
@@ -24,7 +25,14 @@ def nnf(f: Formula, keep_xor: bool = False,
     `memo`, a dict kept by the caller, shares the work on common subformulas between calls
     (use one per value of `keep_xor`).
     """
-    return _nnf(f, False, keep_xor, {} if memo is None else memo)
+    if memo is None:
+        return _nnf_of(f, keep_xor)
+    return _nnf(f, False, keep_xor, memo)
+
+
+@lru_cache(maxsize=1 << 14)
+def _nnf_of(f: Formula, keep_xor: bool) -> Formula:
+    return _nnf(f, False, keep_xor, {})
 
 
 def _nnf(f: Formula, negate: bool, keep: bool, memo: dict[tuple[Formula, bool], Formula]
@@ -122,6 +130,13 @@ def simplify(f: Formula) -> Formula:
     """
     if not f.args:
         return f
+    return _simplified(f)
+
+
+@lru_cache(maxsize=1 << 16)
+def _simplified(f: Formula) -> Formula:
+    """`simplify` of a non-leaf, remembered: formulas are hash-consed, so a repeated
+    subformula (in obligations, names, the Master Theorem's substitutions) is one key."""
     return _make(f.op, tuple(simplify(a) for a in f.args))
 
 
