@@ -54,6 +54,7 @@ from mas_bdd.translate import TranslationError, translate  # noqa: E402
 RANDOM_SEED = 2024
 RANDOM_SIZE = 15
 RANDOM_ATOMS = ("a", "b", "c", "d")
+SPOT_TIMEOUT = 30.0
 
 
 # ---------------------------------------------------------------- formula families
@@ -377,14 +378,20 @@ def _random_args(args: argparse.Namespace) -> tuple[int, list[int]]:
 
 
 def spot_sizes(binary: str, texts: list[str]) -> dict[str, dict[str, int]]:
-    """Spot's state counts for each formula (`-D -P`, and `-D -P -C`), by running it."""
+    """Spot's state counts for each formula (`-D -P`, and `-D -P -C`), by running it;
+    a formula Spot does not finish in `SPOT_TIMEOUT` seconds is left out."""
     out = {}
     for text in dict.fromkeys(texts):
         sizes = []
-        for extra in ([], ["-C"]):
-            done = subprocess.run([binary, "-D", "-P", *extra, "--stats=%s", "-f", text],
-                                  capture_output=True, text=True, check=True, timeout=600)
-            sizes.append(int(done.stdout.split()[0]))
+        try:
+            for extra in ([], ["-C"]):
+                done = subprocess.run([binary, "-D", "-P", *extra, "--stats=%s", "-f", text],
+                                      capture_output=True, text=True, check=True,
+                                      timeout=SPOT_TIMEOUT)
+                sizes.append(int(done.stdout.split()[0]))
+        except subprocess.TimeoutExpired:
+            print(f"Spot did not finish in {SPOT_TIMEOUT} s: {text}", file=sys.stderr)
+            continue
         out[text] = {"states": sizes[0], "complete_states": sizes[1]}
     return out
 
