@@ -336,8 +336,8 @@ def write_markdown(path: Path, result: dict[str, Any]) -> None:
             problems = "; ".join(r.get("problems", [])) or ""
             old = ""
             if before:
-                b = before["records"].get(r["formula"], {})
-                old = f" {b.get('states', '')} | {_ms(b.get('time'))} |"
+                b = before["records"].get(r["formula"])
+                old = f" {b.get('states', '')} | {_ms(b.get('time'))} |" if b else " | |"
             lines.append(
                 f"| {r['label']} | `{_cell(r['formula'])}` | "
                 f"{r.get('states', '')} | {r.get('acceptance', '')} | {_time_cell(r)} | "
