@@ -429,9 +429,12 @@ def paper(tmp_path: Path, *edits: tuple[str, str]) -> Path:
 
 
 def test_long_task_formula(tmp_path):
+    # a chain of & of any length is one level; nesting beyond the limit is refused
     task = " & ".join(["G !obs1"] * 1000)
+    load_spec(paper(tmp_path, ('task = "F t1 & G !(obs1 | obs2)"', f'task = "{task}"')))
+    task = "G(" * 101 + "obs1" + ")" * 101
     path = paper(tmp_path, ('task = "F t1 & G !(obs1 | obs2)"', f'task = "{task}"'))
-    with pytest.raises(SpecError, match=r"agents\[0\]\.task(.|\n)*nested \d+ levels deep"):
+    with pytest.raises(SpecError, match=r"agents\[0\]\.task(.|\n)*nested more than \d+ levels"):
         load_spec(path)
 
 
