@@ -128,13 +128,11 @@ def _explicit(g: Formula, aps: tuple[str, ...], max_states: int, edges: bool
 
 
 def _distributed(g: Formula) -> Formula:
-    """G(x & y) as G x & G y and F(x | y) as F x | F y, so that the conjuncts are
-    translated one by one (`G((p0 -> F p1) & (p2 -> F p3))`: 6 states, not 13)."""
-    junction = {Op.G: Op.AND, Op.F: Op.OR}.get(g.op)
-    if junction is None or g.args[0].op is not junction:
+    """G(x & y & …) as G x & G y & …, so that the conjuncts are translated one by one
+    (`G((p0 -> F p1) & (p2 -> F p3))`: 6 states, not 13)."""
+    if g.op is not Op.G or g.args[0].op is not Op.AND:
         return g
-    parts = [simplify(Formula(g.op, (h,))) for h in _operands(g.args[0], junction)]
-    return (conj if junction is Op.AND else disj)(*parts)
+    return conj(*(simplify(Formula(Op.G, (h,))) for h in _operands(g.args[0], Op.AND)))
 
 
 def _form(succ: list[list[int]], colour: list[list[int]], names: list, edges: bool
