@@ -19,79 +19,69 @@ What Spot's lexer does, in our words (Spot's `scantl.ll`; the rules that matter 
 
 Tokens of SEREs and PSL (`{`, `;`, `[*`, `|->`, `##`, `first_match`, ...) are recognised
 only to refuse them by name.
+
+The tokens are lark's, typed by the terminals that `ltl.lark` declares, for lark's LALR
+parser (`lalr`). lark's own lexers cannot apply these rules: its contextual lexer picks
+terminals by what the parser expects next, but after a constant Spot's lexer is back in
+the first state whatever the parser expects.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from enum import Enum
+from lark import Token as _LarkToken
 
 from .errors import LTLSyntaxError
-from .formula import Op
 
-__all__ = ["MAX_BOUND", "Kind", "Token", "tokens"]
+__all__ = ["MAX_BOUND", "Token", "fail", "tokens"]
 
 MAX_BOUND = 1000
 """Largest bound of X[n], F[n..m], G[n..m]: they expand into nests of X linear in it."""
 
 
-class Kind(Enum):
-    CONST = "constant"
-    ATOM = "atom"
-    PREFIX = "prefix operator"
-    BOUNDED = "bounded operator"
-    BINARY = "binary operator"
-    LPAR = "'('"
-    RPAR = "')'"
-    END = "end of formula"
+class Token(_LarkToken):
+    """A lark token (`type` a terminal of `ltl.lark`, the source text, `start_pos`), with an
+    atom's `name` (quotes and escapes removed) and a bounded operator's `bounds` (low, and
+    high or None for unbounded: its letter X, F or G is the first character of the text)."""
+
+    __slots__ = ("name", "bounds")
 
 
-@dataclass(frozen=True)
-class Token:
-    """`kind`, its text, its offset in the source; `op` for operators and constants
-    (Op.TRUE/Op.FALSE), `name` for atoms, `bounds` (low, high or None) for bounded ones."""
-
-    kind: Kind
-    text: str
-    pos: int
-    op: Op | None = None
-    name: str = ""
-    bounds: tuple[int, int | None] = (0, 0)
+def _token(kind: str, text: str, pos: int, name: str = "",
+           bounds: tuple[int, int | None] = (0, 0)) -> Token:
+    tok = Token(kind, text, pos)
+    tok.name = name
+    tok.bounds = bounds
+    return tok
 
 
-# Symbols, longest first where one is a prefix of another. Spot's Unicode spellings too.
-_SYMBOLS: list[tuple[str, Kind, Op | None]] = [
-    ("<-->", Kind.BINARY, Op.EQUIV), ("<->", Kind.BINARY, Op.EQUIV),
-    ("<=>", Kind.BINARY, Op.EQUIV), ("-->", Kind.BINARY, Op.IMPLIES),
-    ("->", Kind.BINARY, Op.IMPLIES), ("=>", Kind.BINARY, Op.IMPLIES),
-    ("&&", Kind.BINARY, Op.AND), ("/\\", Kind.BINARY, Op.AND),
-    ("||", Kind.BINARY, Op.OR), ("\\/", Kind.BINARY, Op.OR),
-    ("[]", Kind.PREFIX, Op.G), ("<>", Kind.PREFIX, Op.F), ("()", Kind.PREFIX, Op.X),
-    ("&", Kind.BINARY, Op.AND), ("*", Kind.BINARY, None),  # Wring's `*`: an `&` of its own level
-    ("|", Kind.BINARY, Op.OR), ("+", Kind.BINARY, Op.OR), ("^", Kind.BINARY, Op.XOR),
-    ("!", Kind.PREFIX, Op.NOT), ("~", Kind.PREFIX, Op.NOT),
-    ("(", Kind.LPAR, None), (")", Kind.RPAR, None),
-    ("¬", Kind.PREFIX, Op.NOT), ("∧", Kind.BINARY, Op.AND), ("∩", Kind.BINARY, Op.AND),
-    ("∨", Kind.BINARY, Op.OR), ("∪", Kind.BINARY, Op.OR), ("⊕", Kind.BINARY, Op.XOR),
-    ("→", Kind.BINARY, Op.IMPLIES), ("⟶", Kind.BINARY, Op.IMPLIES),
-    ("⇒", Kind.BINARY, Op.IMPLIES), ("⟹", Kind.BINARY, Op.IMPLIES),
-    ("↔", Kind.BINARY, Op.EQUIV), ("⇔", Kind.BINARY, Op.EQUIV),
-    ("□", Kind.PREFIX, Op.G), ("⬜", Kind.PREFIX, Op.G), ("◻", Kind.PREFIX, Op.G),
-    ("◇", Kind.PREFIX, Op.F), ("⋄", Kind.PREFIX, Op.F), ("♢", Kind.PREFIX, Op.F),
-    ("○", Kind.PREFIX, Op.X), ("◯", Kind.PREFIX, Op.X),
+# Symbols and their terminals, longest first where one is a prefix of another. Spot's
+# Unicode spellings too.
+_SYMBOLS: list[tuple[str, str]] = [
+    ("<-->", "_EQUIV"), ("<->", "_EQUIV"), ("<=>", "_EQUIV"), ("-->", "_IMPLIES"),
+    ("->", "_IMPLIES"), ("=>", "_IMPLIES"), ("&&", "_AND"), ("/\\", "_AND"),
+    ("||", "_OR"), ("\\/", "_OR"), ("[]", "_G"), ("<>", "_F"), ("()", "_X"),
+    ("&", "_AND"), ("*", "_STAR"),  # Wring's `*`: an `&` of its own level
+    ("|", "_OR"), ("+", "_OR"), ("^", "_XOR"), ("!", "_NOT"), ("~", "_NOT"),
+    ("(", "_LPAR"), (")", "_RPAR"),
+    ("¬", "_NOT"), ("∧", "_AND"), ("∩", "_AND"), ("∨", "_OR"), ("∪", "_OR"), ("⊕", "_XOR"),
+    ("→", "_IMPLIES"), ("⟶", "_IMPLIES"), ("⇒", "_IMPLIES"), ("⟹", "_IMPLIES"),
+    ("↔", "_EQUIV"), ("⇔", "_EQUIV"), ("□", "_G"), ("⬜", "_G"), ("◻", "_G"),
+    ("◇", "_F"), ("⋄", "_F"), ("♢", "_F"), ("○", "_X"), ("◯", "_X"),
 ]
 # SERE and PSL symbols (checked before the symbols above: `[]->` is not `[]` then `->`).
 _SERE = ("[]->", "[]=>", "<>->", "<>=>", "<>+>", "<>=+>", "|->", "|=>", "[*", "[+]", "[=",
          "[->", "[:*", "[:+]", "##", "{", "}", ";", ":", "↦", "⤇")
-_WORD_OPS = {"xor": Op.XOR, "U": Op.U, "R": Op.R, "V": Op.R, "W": Op.W, "M": Op.M}
+_WORD_OPS = {"xor": "_XOR", "U": "_U", "R": "_R", "V": "_R", "W": "_W", "M": "_M"}
 _NOT_AFTER_OPERAND = frozenset("FGXURVWM")  # letters an atom cannot start with there
-_PREFIX_LETTERS = {"F": Op.F, "G": Op.G, "X": Op.X}
+_PREFIX_LETTERS = {"F": "_F", "G": "_G", "X": "_X"}
+_OPERANDS = frozenset({"ATOM", "_RPAR"})  # after these, Spot's `not_prop` state
 _WORD = frozenset("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.")
 SERE_MESSAGE = "SEREs are not supported (LTL only)"
 
 
 def tokens(text: str) -> list[Token]:
-    """The tokens of `text`, ending with an END token; LTLSyntaxError on bad input."""
+    """The tokens of `text` (all of them: a lexical error anywhere is reported before a
+    syntax error); LTLSyntaxError on bad input."""
     return _Lexer(text).run()
 
 
@@ -115,10 +105,10 @@ class _Lexer:
         out = []
         while True:
             tok = self.next()
-            out.append(tok)
-            if tok.kind is Kind.END:
+            if tok is None:
                 return out
-            self.after_operand = tok.kind in (Kind.ATOM, Kind.RPAR)
+            out.append(tok)
+            self.after_operand = tok.type in _OPERANDS
 
     def skip_blanks(self) -> None:
         text, i = self.text, self.i
@@ -126,24 +116,25 @@ class _Lexer:
             i += 1
         self.i = i
 
-    def next(self) -> Token:
+    def next(self) -> Token | None:
+        """The next token, None at the end of the text."""
         self.skip_blanks()
         text, i = self.text, self.i
         if i == len(text):
-            return Token(Kind.END, "", i)
+            return None
         for sym in _SERE:
             if text.startswith(sym, i):
                 raise fail(text, i, f"{SERE_MESSAGE}: `{sym}`")
-        for sym, kind, op in _SYMBOLS:
+        for sym, kind in _SYMBOLS:
             if text.startswith(sym, i):
                 self.i = i + len(sym)
-                return Token(kind, sym, i, op)
+                return _token(kind, sym, i)
         c = text[i]
         if c == '"':
             return self.quoted()
         if c in "01":
             self.i = i + 1
-            return Token(Kind.CONST, c, i, Op.TRUE if c == "1" else Op.FALSE)
+            return _token("TRUE" if c == "1" else "FALSE", c, i)
         if c in _WORD and not c.isdigit():
             return self.word()
         raise fail(text, i, f"unexpected character {c!r}")
@@ -157,43 +148,43 @@ class _Lexer:
         if self.after_operand:
             if run[0] in _NOT_AFTER_OPERAND and run[0] not in _PREFIX_LETTERS:
                 self.i = start + 1
-                return Token(Kind.BINARY, run[0], start, _WORD_OPS[run[0]])
+                return _token(_WORD_OPS[run[0]], run[0], start)
             if run == "xor":
                 self.i = end
-                return Token(Kind.BINARY, run, start, Op.XOR)
+                return _token("_XOR", run, start)
             # any other word here is an operand after an operand: a syntax error the
             # parser reports at this token; read it the way the first state would.
-        for name, value in (("true", Op.TRUE), ("false", Op.FALSE)):
+        for name in ("true", "false"):
             if run[:len(name)].lower() == name and (
                     len(run) == len(name) or run[0] in _PREFIX_LETTERS):
                 self.i = start + len(name)
-                return Token(Kind.CONST, text[start:self.i], start, value)
+                return _token(name.upper(), text[start:self.i], start)
         if run[0] in _PREFIX_LETTERS and not (len(run) > 1 and run[1].isdigit()):
             self.i = start + 1
             return self.prefix_letter(run[0], start)
         self.i = end
         if run in _WORD_OPS:
-            return Token(Kind.BINARY, run, start, _WORD_OPS[run])
+            return _token(_WORD_OPS[run], run, start)
         if run == "first_match":
             raise fail(text, start, f"{SERE_MESSAGE}: `first_match`")
-        return Token(Kind.ATOM, run, start, name=run)
+        return _token("ATOM", run, start, name=run)
 
     def prefix_letter(self, letter: str, start: int) -> Token:
         """F, G or X, and its bound if a `[` (not `[]`) follows."""
-        op = _PREFIX_LETTERS[letter]
+        kind = _PREFIX_LETTERS[letter]
         self.skip_blanks()
         text, i = self.text, self.i
         if not text.startswith("[", i) or text.startswith("[]", i):
-            return Token(Kind.PREFIX, letter, start, op)
+            return _token(kind, letter, start)
         if letter == "X" and text.startswith("[!]", i):  # strong next: X on infinite words
             self.i = i + 3
-            return Token(Kind.PREFIX, text[start:self.i], start, op)
+            return _token(kind, text[start:self.i], start)
         if text.startswith("[*", i) or text.startswith("[=", i) or text.startswith("[+", i) \
                 or text.startswith("[->", i) or text.startswith("[:", i):
             raise fail(text, i, f"{SERE_MESSAGE}: `{text[i:i + 2]}`")
         self.i = i + 1
         bounds = self.bounds(letter, start)
-        return Token(Kind.BOUNDED, text[start:self.i], start, op, bounds=bounds)
+        return _token("BOUNDED", text[start:self.i], start, bounds=bounds)
 
     def bounds(self, letter: str, start: int) -> tuple[int, int | None]:
         """The inside of `[...]` after F, G or X, up to and including `]` or `!]`."""
@@ -259,4 +250,4 @@ class _Lexer:
         self.i = i + 1
         if not out:
             raise fail(text, start, "empty atom name")
-        return Token(Kind.ATOM, text[start:self.i], start, name="".join(out))
+        return _token("ATOM", text[start:self.i], start, name="".join(out))

@@ -1,0 +1,192 @@
+"""lark's LALR parser for LTL in Spot's syntax: the grammar `ltl.lark` over the tokens of
+`lexer`, reduced straight to hash-consed `Formula` nodes (no parse tree is built, and
+nothing recurses: lark's LALR parser keeps its stack in a list), and its error messages.
+
+Importing this module imports lark; the grammar is built on the first parse and kept.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable, Iterator
+from functools import cache
+from importlib import resources
+
+from lark import Lark, Transformer
+from lark.exceptions import UnexpectedToken
+from lark.lexer import Lexer
+
+from . import formula as fm
+from .formula import Formula, Op
+from .lexer import Token, fail, tokens
+
+__all__ = ["parse"]
+
+_Reduce = Callable[["_ToFormula", list], Formula]
+
+
+class _TooDeep(Exception):
+    """Raised while parsing at the token that opens one level too many."""
+
+    def __init__(self, pos: int) -> None:
+        super().__init__(pos)
+        self.pos = pos
+
+
+class _Nesting(threading.local):
+    """Levels open in this thread's parse, and the most allowed."""
+
+    depth = 0
+    limit = 0
+
+
+_nesting = _Nesting()
+_OPENS = frozenset({"_LPAR", "_IMPLIES", "_EQUIV", "_U", "_R", "_W", "_M"})
+
+
+class _Tokens(Lexer):
+    """lark's custom-lexer interface over `lexer.tokens`, counting levels: a `(` or a
+    right-associative operator opens one once lark has shifted it (lark asks for the next
+    token only then), and its rule's reduction closes it (`_ToFormula`). So when a token is
+    shifted, the levels open are the tokens of those kinds on the parser's stack, as the
+    nesting limit counts them."""
+
+    def __init__(self, lexer_conf: object) -> None:
+        pass
+
+    def lex(self, data: str) -> Iterator[Token]:
+        for tok in tokens(data):  # the whole text first: lexical errors come first
+            yield tok
+            if tok.type in _OPENS:
+                _nesting.depth += 1
+                if _nesting.depth > _nesting.limit:
+                    raise _TooDeep(tok.start_pos)
+
+
+def _chain(op: Op) -> _Reduce:
+    """A chain `f1 op f2 op …` (one rule, any length), left-nested."""
+
+    def reduce(self: _ToFormula, children: list) -> Formula:
+        f = children[0]
+        for i in range(1, len(children)):
+            f = Formula(op, (f, children[i]))
+        return f
+
+    return reduce
+
+
+def _nested(op: Op) -> _Reduce:
+    """`left op right` for a right-associative op: closes the level its token opened."""
+
+    def reduce(self: _ToFormula, children: list) -> Formula:
+        _nesting.depth -= 1
+        return Formula(op, (children[0], children[1]))
+
+    return reduce
+
+
+def _unary(op: Op) -> _Reduce:
+    def reduce(self: _ToFormula, children: list) -> Formula:
+        return Formula(op, (children[0],))
+
+    return reduce
+
+
+class _ToFormula(Transformer):
+    """The rules' callbacks, run as lark reduces (a parenthesis or a right-associative
+    operator closes the level its token opened)."""
+
+    def start(self, children: list) -> Formula:
+        return children[0]
+
+    def group(self, children: list) -> Formula:
+        _nesting.depth -= 1
+        return children[0]
+
+    implies, equiv = _nested(Op.IMPLIES), _nested(Op.EQUIV)
+    until, release = _nested(Op.U), _nested(Op.R)
+    weak_until, strong_release = _nested(Op.W), _nested(Op.M)
+    disj, xdisj, conj, star = _chain(Op.OR), _chain(Op.XOR), _chain(Op.AND), _chain(Op.AND)
+    not_, next_ = _unary(Op.NOT), _unary(Op.X)
+    eventually, always = _unary(Op.F), _unary(Op.G)
+
+    def bounded(self, children: list) -> Formula:
+        tok, f = children
+        return _bounded(tok[0], *tok.bounds, f)
+
+    def atom(self, children: list) -> Formula:
+        return fm.ap(children[0].name)
+
+    def true(self, children: list) -> Formula:
+        return fm.TRUE
+
+    def false(self, children: list) -> Formula:
+        return fm.FALSE
+
+
+def _bounded(letter: str, low: int, high: int | None, f: Formula) -> Formula:
+    """X[low] f, F[low..high] f or G[low..high] f (high None: unbounded) expanded over X."""
+    if letter == "X":
+        g = f
+    elif high is None:
+        g = Formula(Op.F if letter == "F" else Op.G, (f,))
+    else:
+        join = Op.OR if letter == "F" else Op.AND
+        g = f
+        for _ in range(high - low):
+            g = Formula(join, (f, fm.next_(g)))
+    for _ in range(low):
+        g = fm.next_(g)
+    return g
+
+
+@cache
+def _parser() -> Lark:
+    grammar = resources.files(__package__).joinpath("ltl.lark").read_text(encoding="utf-8")
+    return Lark(grammar, parser="lalr", lexer=_Tokens, transformer=_ToFormula(),
+                maybe_placeholders=False)
+
+
+def parse(text: str, max_depth: int) -> Formula:
+    """Parse `text`; LTLSyntaxError with the position if invalid or nested deeper than
+    `max_depth` levels (parentheses, and right operands of -> <-> U R W M).
+
+    The error is raised outside the handler, so it holds no lark exception as context
+    (which would drag the parser into pickles of it, e.g. when tblib is installed).
+    """
+    _nesting.depth, _nesting.limit = 0, max_depth
+    try:
+        return _parser().parse(text)
+    except _TooDeep as e:
+        found = e.pos, (f"the formula is nested more than {max_depth} levels deep "
+                        "(parentheses, and right operands of ->, <->, U, R, W, M; chains of "
+                        "& or | take no level)")
+    except UnexpectedToken as e:
+        found = _describe(text, e)
+    raise fail(text, *found)
+
+
+def _describe(text: str, e: UnexpectedToken) -> tuple[int, str]:
+    """Offset and message of a token the grammar does not allow where it stands."""
+    tok, end = e.token, e.token.type == "$END"
+    if "ATOM" in e.expected:
+        expected = "expected a formula"
+    elif _open_parentheses(text, None if end else tok.start_pos):
+        expected = "expected ')'"
+    elif tok.type == "_RPAR":
+        expected = "expected the end of the formula"
+    else:
+        expected = "expected a binary operator"
+    if end:
+        return len(text.rstrip()), f"unexpected end of formula, {expected}"
+    return tok.start_pos, f"unexpected {tok.value!r}, {expected}"
+
+
+def _open_parentheses(text: str, before: int | None) -> int:
+    """Parentheses open before offset `before` (None: the end of the text)."""
+    depth = 0
+    for tok in tokens(text):
+        if before is not None and tok.start_pos >= before:
+            break
+        depth += {"_LPAR": 1, "_RPAR": -1}.get(tok.type, 0)
+    return depth
