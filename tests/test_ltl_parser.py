@@ -325,6 +325,13 @@ def test_chains_take_no_nesting_level():
         parse(f"({nested})")
 
 
+def test_closed_levels_are_not_counted():
+    # 150 closed parentheses and right operands in a row are one level each, not 150
+    responses = " & ".join(f"(p{i} -> F q{i})" for i in range(150))
+    assert len(parse(responses).atoms()) == 300
+    assert parse(" | ".join(["a U b R c"] * 150)).size() == 150 * 5 + 149
+
+
 def test_equal_formulas_are_one_object():
     f = parse("G(a -> F b)")
     assert f is parse("[](a => <>b)")
