@@ -16,9 +16,9 @@ loaded from git into a private package. Both parsers read:
 
 Each text must give the same formula object from both, or the same error (class, line,
 column, message). The time is that of parsing the whole corpus once, in `--rounds`
-rounds alternating which parser goes first; medians per round and per formula, and their
-ratio. The first parse (lark imports and builds its grammar) is timed apart, in a fresh
-interpreter.
+rounds alternating the order; medians per round and per formula, and their ratio; the
+lexers are timed alone too (the parse time less the lexer's is the parser's). The first
+parse (lark imports and builds its grammar) is timed apart, in a fresh interpreter.
 
     python benchmarks/ltl_parse.py --baseline 1c394cb   # the hand-written parser
 
@@ -47,6 +47,7 @@ from common import ROOT, machine_info, write_results
 from mas_bdd.ltl import LTLSyntaxError, parse, random_formula
 from mas_bdd.ltl import errors as ltl_errors
 from mas_bdd.ltl import formula as ltl_formula
+from mas_bdd.ltl.lexer import tokens
 
 CORPUS = ROOT / "tests" / "data" / "spot_formulas.tsv"
 ATOMS = ("a", "b", "p1", "x.y", "Fa", "X0", "U", "true", "two words", "Ub", "G")
@@ -67,8 +68,9 @@ TEST_ERRORS = ["", "F (a", "a U", "a b", "(a))", "a $ b", '""', '"open', "10", "
                "G(a |-> b)", "G(a ##1 b)", "first_match(a)", "F[*2] a"]
 
 
-def load_parser(commit: str) -> Callable[[str], Any]:
-    """`parse` of `commit`'s mas_bdd/ltl, with this checkout's formula and errors modules."""
+def load_baseline(commit: str) -> types.ModuleType:
+    """`commit`'s mas_bdd/ltl as package `_baseline_ltl`, with this checkout's formula and
+    errors modules."""
     listing = subprocess.run(["git", "ls-tree", "--name-only", f"{commit}:mas_bdd/ltl"],
                              cwd=ROOT, check=True, capture_output=True, text=True).stdout
     folder = Path(tempfile.mkdtemp(prefix="ltl-baseline-"))
@@ -82,7 +84,8 @@ def load_parser(commit: str) -> Callable[[str], Any]:
     sys.modules["_baseline_ltl"] = package
     sys.modules["_baseline_ltl.formula"] = ltl_formula
     sys.modules["_baseline_ltl.errors"] = ltl_errors
-    return importlib.import_module("_baseline_ltl.parser").parse
+    importlib.import_module("_baseline_ltl.parser")
+    return package
 
 
 def outcome(parser: Callable[[str], Any], text: str) -> tuple:
@@ -192,7 +195,8 @@ def markdown(result: dict[str, Any]) -> str:
     for name in t["median_round_s"]:
         lines.append(f"| {name} | {t['median_round_s'][name]:.4f} | "
                      f"{t['median_per_formula_us'][name]:.1f} |")
-    lines += ["", f"Ratio (this checkout / baseline, medians): {result['ratio']:.2f}", "",
+    lines += ["", f"Ratio of the parsers (this checkout / baseline, medians): "
+              f"{result['ratio']:.2f}", "",
               "First parse in a fresh interpreter (imports lark, builds the grammar): "
               + ", ".join(f"{s * 1000:.0f} ms" for s in result["first_parse_s"]), ""]
     return "\n".join(lines)
@@ -206,7 +210,8 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=2025)
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
     args = ap.parse_args()
-    old = load_parser(args.baseline)
+    baseline = load_baseline(args.baseline)
+    old = baseline.parser.parse
     rng = random.Random(args.seed)
     printed = [str(random_formula(rng, rng.randint(1, 25), ATOMS)) for _ in range(args.random)]
     respelled = [respell(rng, text) for text in printed]
@@ -215,7 +220,9 @@ def main() -> None:
     equivalence = {name: compare(old, parse, texts) for name, texts in [
         ("corpus", corpus), ("random, printed", printed), ("random, respelled", respelled),
         ("random, one edit; test errors; nesting", malformed)]}
-    timing = time_rounds({"baseline": old, "this checkout": parse}, corpus, args.rounds)
+    timed = {"baseline": old, "this checkout": parse,
+             "baseline's lexer only": baseline.lexer.tokens, "this lexer only": tokens}
+    timing = time_rounds(timed, corpus, args.rounds)
     med = timing["median_round_s"]
     result = {"machine": machine_info(), "baseline": args.baseline, "seed": args.seed,
               "equivalence": equivalence, "timing": timing,

@@ -71,6 +71,10 @@ _SYMBOLS: list[tuple[str, str]] = [
 # SERE and PSL symbols (checked before the symbols above: `[]->` is not `[]` then `->`).
 _SERE = ("[]->", "[]=>", "<>->", "<>=>", "<>+>", "<>=+>", "|->", "|=>", "[*", "[+]", "[=",
          "[->", "[:*", "[:+]", "##", "{", "}", ";", ":", "↦", "⤇")
+# Both lists by first character, in the order they are tried (terminal None: a SERE's).
+_STARTING_WITH: dict[str, list[tuple[str, str | None]]] = {}
+for _sym, _kind in [*((sym, None) for sym in _SERE), *_SYMBOLS]:
+    _STARTING_WITH.setdefault(_sym[0], []).append((_sym, _kind))
 _WORD_OPS = {"xor": "_XOR", "U": "_U", "R": "_R", "V": "_R", "W": "_W", "M": "_M"}
 _NOT_AFTER_OPERAND = frozenset("FGXURVWM")  # letters an atom cannot start with there
 _PREFIX_LETTERS = {"F": "_F", "G": "_G", "X": "_X"}
@@ -122,14 +126,13 @@ class _Lexer:
         text, i = self.text, self.i
         if i == len(text):
             return None
-        for sym in _SERE:
+        c = text[i]
+        for sym, kind in _STARTING_WITH.get(c, ()):
             if text.startswith(sym, i):
-                raise fail(text, i, f"{SERE_MESSAGE}: `{sym}`")
-        for sym, kind in _SYMBOLS:
-            if text.startswith(sym, i):
+                if kind is None:
+                    raise fail(text, i, f"{SERE_MESSAGE}: `{sym}`")
                 self.i = i + len(sym)
                 return _token(kind, sym, i)
-        c = text[i]
         if c == '"':
             return self.quoted()
         if c in "01":
