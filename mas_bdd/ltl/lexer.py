@@ -28,6 +28,8 @@ the first state whatever the parser expects.
 
 from __future__ import annotations
 
+import re
+
 from lark import Token as _LarkToken
 
 from .errors import LTLSyntaxError
@@ -80,6 +82,7 @@ _NOT_AFTER_OPERAND = frozenset("FGXURVWM")  # letters an atom cannot start with 
 _PREFIX_LETTERS = {"F": "_F", "G": "_G", "X": "_X"}
 _OPERANDS = frozenset({"ATOM", "_RPAR"})  # after these, Spot's `not_prop` state
 _WORD = frozenset("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.")
+_WORD_RUN = re.compile("[a-zA-Z0-9_.]+")
 SERE_MESSAGE = "SEREs are not supported (LTL only)"
 
 
@@ -144,9 +147,7 @@ class _Lexer:
 
     def word(self) -> Token:
         text, start = self.text, self.i
-        end = start
-        while end < len(text) and text[end] in _WORD:
-            end += 1
+        end = _WORD_RUN.match(text, start).end()  # a regex: `XXX…X a` rescans the run per X
         run = text[start:end]
         if self.after_operand:
             if run[0] in _NOT_AFTER_OPERAND and run[0] not in _PREFIX_LETTERS:
