@@ -18,14 +18,24 @@ are kept as explicit accepting and rejecting sinks.
 
 from __future__ import annotations
 
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+
 from ..automata import Acceptance, Automaton, new_manager
-from ..ltl import Formula, is_safety_cosafety_combination, nnf, simplify
+from ..ltl import Formula, balance, height, is_safety_cosafety_combination, nnf, simplify
 from .dpa import translate_dpa
+from .errors import TranslationError
 from .minimize import minimize
 from .progression import explore
+from .recurrence import recurrence_automaton
 from .weak import weak_flags
 
-__all__ = ["FRAGMENT", "translate_native"]
+__all__ = ["FRAGMENT", "MAX_HEIGHT", "translate_native"]
+
+MAX_HEIGHT = 10_000
+"""Levels of syntax tree (after `balance`) the translator takes; X[1000] a has 1001."""
+_FRAMES_PER_LEVEL = 8  # Python frames the recursive rewrites take per level, with room
 
 FRAGMENT = (
     "the safety/co-safety fragment (Boolean combinations of syntactically safe and co-safe "
@@ -33,29 +43,57 @@ FRAGMENT = (
 )
 
 
-def translate_native(f: Formula) -> Automaton:
+def translate_native(f: Formula, transition_based: bool = False) -> Automaton:
     """A deterministic complete automaton for f: a weak Büchi automaton by progression
-    inside the safety/co-safety fragment, else the parity construction of `dpa`."""
+    inside the safety/co-safety fragment, the round robin of `recurrence` for conjunctions
+    and disjunctions of GF or FG, else the parity construction of `dpa`. With
+    `transition_based` the marks are on edges (fewer states for the last two; a weak
+    automaton keeps its states and marks each edge like its source).
+
+    Chains of `&` and `|` are first regrouped (`balance`), and the interpreter's recursion
+    limit is raised for the call as far as the formula's height needs (bounded operators
+    such as `X[1000]` expand into deep nests); TranslationError beyond `MAX_HEIGHT`.
+    """
+    f = balance(f)
+    levels = height(f)
+    if levels > MAX_HEIGHT:
+        raise TranslationError(f"the formula is {levels} levels deep, and the translator "
+                               f"takes at most {MAX_HEIGHT}")
+    with _recursion_room(levels):
+        return _translate(f, transition_based)
+
+
+@contextmanager
+def _recursion_room(levels: int) -> Iterator[None]:
+    """The recursion limit raised (never lowered) to fit `levels` more for the duration."""
+    old = sys.getrecursionlimit()
+    sys.setrecursionlimit(old + _FRAMES_PER_LEVEL * levels)
+    try:
+        yield
+    finally:
+        sys.setrecursionlimit(old)
+
+
+def _translate(f: Formula, transition_based: bool) -> Automaton:
     g = simplify(nnf(f))
-    if not is_safety_cosafety_combination(g):
-        return translate_dpa(f)
     aps = tuple(sorted(f.atoms()))
+    direct = recurrence_automaton(g, aps, transition_based)
+    if direct is not None:
+        return direct
+    if not is_safety_cosafety_combination(g):
+        return translate_dpa(f, transition_based=transition_based)
     labels = new_manager(aps)
     structure = explore(g, aps, labels)
     structure = minimize(structure, weak_flags(structure, g, labels))
     flags = weak_flags(structure, g, labels)
     n = len(structure.edges)
     if n == 1 and flags[0]:
-        acceptance, marks = Acceptance.all(), None
+        acceptance, marks = Acceptance.all(), [frozenset()]
     else:
         acceptance, marks = Acceptance.buchi(), [frozenset({0} if a else ()) for a in flags]
-    return Automaton(
-        aps=aps,
-        bdd=labels,
-        num_states=n,
-        initial=0,
-        edges=[[(label, dst) for dst, label in sorted(out.items())] for out in structure.edges],
-        acceptance=acceptance,
-        marks=marks,
-        state_names=[str(name) for name in structure.names],
-    )
+    edges = [[(label, dst) for dst, label in sorted(out.items())] for out in structure.edges]
+    names = [str(name) for name in structure.names]
+    if transition_based:  # a cycle stays in one SCC, whose states all have its marks
+        edge_marks = [[marks[q]] * len(out) for q, out in enumerate(edges)]
+        return Automaton(aps, labels, n, 0, edges, acceptance, None, names, edge_marks)
+    return Automaton(aps, labels, n, 0, edges, acceptance, marks, names)
