@@ -29,8 +29,8 @@ def patrol():
 
 
 @pytest.mark.parametrize(("kwargs", "kind", "words"), [
-    ({"method": "fast"}, ValueError, "method must be one of 'proposed', 'monolithic', got "
-                                     "'fast'"),
+    ({"method": "fast"}, ValueError, "method must be one of 'proposed', 'monolithic', "
+                                     "'sequential', got 'fast'"),
     ({"local": "lazy"}, ValueError, "local must be one of 'permissive', 'progress'"),
     ({"layout": "rows"}, ValueError, "layout must be one of 'agents', 'interleaved'"),
     ({"max_memory": "1GB"}, ValueError, "max_memory must be a positive whole number of bytes"),

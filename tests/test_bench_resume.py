@@ -48,7 +48,7 @@ def test_resume_runs_only_what_is_missing(tmp_path, capsys):
     rc = main(["bench", *SWEEP, "--runs", "2", "--out", str(prefix), "--resume", "--layout",
                "interleaved"])
     err = capsys.readouterr().err
-    assert rc == 2 and "was made with layout = 'agents', this sweep has 'interleaved'" in err
+    assert rc == 2 and "was made with layout = its default, this sweep has 'interleaved'" in err
 
 
 def test_a_killed_sweep_keeps_its_finished_runs(tmp_path):

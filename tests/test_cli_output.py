@@ -199,7 +199,8 @@ def test_help_is_plain_and_complete(capsys):
     assert "COMMAND --help" in out
     rc, out, _ = run(capsys, "run", "--help")
     flat = " ".join(out.split())
-    for words in ("SPEC the spec file", "--method {proposed,monolithic,both} the paper's",
+    for words in ("SPEC the spec file",
+                  "--method {proposed,monolithic,sequential,both,all} the paper's",
                   "--memory GB cap this process's memory", "--animate", "--save-controller"):
         assert words in flat, words
     rc, out, _ = run(capsys, "automaton", "--help")

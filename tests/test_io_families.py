@@ -29,7 +29,7 @@ from mas_bdd.io.families import (
     write_family,
 )
 from mas_bdd.io.families.random_swap import reachable
-from mas_bdd.ltl import LTLSyntaxError, parse
+from mas_bdd.ltl import parse
 from mas_bdd.ltl.parser import MAX_DEPTH
 from mas_bdd.mas import all_pairs, synthesize
 from mas_bdd.sim import simulate
@@ -285,7 +285,8 @@ def test_random_swap_is_seeded():
 
 
 def test_many_obstacles_stay_within_the_parser_depth(tmp_path):
-    """150 obstacles: a flat chain is too deep for the parser, the grouped one is not."""
+    """150 obstacles: the task's chains are grouped, so its tree stays shallow; the
+    parser reads a flat chain as one operator too, to the same obstacles."""
     p = load(tmp_path, "random-swap", 2, size=60, obstacles=150, seed=0)
     formula = p.agents[0].formula
     assert len(parse(formula).atoms()) == 151
@@ -294,8 +295,7 @@ def test_many_obstacles_stay_within_the_parser_depth(tmp_path):
         depth, level = depth + 1, {g for f in level for g in f.args}
     assert depth <= MAX_DEPTH // 4
     flat = " | ".join(f"o{k}" for k in range(1, 151))
-    with pytest.raises(LTLSyntaxError, match="nested"):
-        parse(f"F t1 & G !({flat})")
+    assert parse(f"F t1 & G !({flat})").atoms() == parse(formula).atoms()
 
 
 def test_bfs_matches_networkx():

@@ -255,6 +255,11 @@ def _run_key(record: dict[str, Any] | Task) -> tuple:
     return tuple(getattr(record, k) for k in keys)
 
 
+def _shown(value: object) -> str:
+    """An option's value in a message: ``None`` is the option left out."""
+    return "its default" if value is None else repr(value)
+
+
 def _resumed(prefix: Path, config: dict[str, Any]) -> dict[tuple, dict[str, Any]]:
     """The records of the sweep at ``prefix`` to keep, by run; BenchError if its options
     differ from ``config``'s."""
@@ -270,7 +275,8 @@ def _resumed(prefix: Path, config: dict[str, Any]) -> dict[tuple, dict[str, Any]
     for k in RESUME_KEYS:
         if old["config"].get(k) != config[k]:
             raise BenchError(f"--resume: {paths(prefix)['json']} was made with {k} = "
-                             f"{old['config'].get(k)!r}, this sweep has {config[k]!r}; "
+                             f"{_shown(old['config'].get(k))}, this sweep has "
+                             f"{_shown(config[k])}; "
                              "continue it with the same options, or give another --out")
     try:
         return {_run_key(r): complete(r) for r in old["runs"]}

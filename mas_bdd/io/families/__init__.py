@@ -18,7 +18,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from mas_bdd.io.families.common import FamilyError
-from mas_bdd.io.families.random_swap import random_swap
 from mas_bdd.io.families.ring import SIZE, ring_capacity, ring_swap
 from mas_bdd.io.families.unicycle import unicycle_swap
 
@@ -33,6 +32,14 @@ class Family:
     build: Callable[..., str]
     options: tuple[str, ...]  # of "size", "obstacles", "seed"
     about: str  # one line for ``mas-bdd gen --help``
+
+
+def random_swap(agents: int, **options: int) -> str:
+    """:func:`.random_swap.random_swap`, imported when called: it needs numpy, which
+    ``mas-bdd --help`` does not load."""
+    from mas_bdd.io.families.random_swap import random_swap as build
+
+    return build(agents, **options)
 
 
 FAMILIES: dict[str, Family] = {

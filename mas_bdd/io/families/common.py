@@ -3,9 +3,8 @@ checks of the family arguments, and the layout of the TOML text they write."""
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Sequence
-
-import numpy as np
 
 
 class FamilyError(ValueError):
@@ -28,7 +27,7 @@ CHAIN = 8  # operands of a flat ``|`` chain in a task; longer chains are grouped
 
 def integer(value: object, option: str, least: int, most: int | None = None) -> int:
     """``value`` as a checked integer argument ``--option`` in ``least..most``."""
-    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise FamilyError(f"--{option} must be an integer, got {value!r}")
     if value < least or (most is not None and value > most):
         span = f"at least {least}" if most is None else f"from {least} to {most}"
@@ -38,7 +37,7 @@ def integer(value: object, option: str, least: int, most: int | None = None) -> 
 
 def agent_count(agents: object) -> int:
     """The number of agents, checked: barriers join pairs, so at least 2."""
-    if isinstance(agents, bool) or not isinstance(agents, int | np.integer):
+    if isinstance(agents, bool) or not isinstance(agents, numbers.Integral):
         raise FamilyError(f"--agents: the number of agents must be an integer, got {agents!r}")
     if agents < 2:
         raise FamilyError(f"--agents: needs at least 2 agents (barriers join pairs), "
@@ -53,15 +52,12 @@ def gap(p: Sequence[float], q: Sequence[float]) -> float:
 
 def clash(points: Sequence[Sequence[float]], least: float) -> tuple[int, int, float] | None:
     """The first pair (i, j, ∞-distance) of points closer than ``least``, if any."""
-    if len(points) < 2:
-        return None
-    p = np.asarray(points, dtype=float)
-    d = np.max(np.abs(p[:, None, :] - p[None, :, :]), axis=-1)
-    close = np.argwhere(np.triu(d < least, 1))
-    if not len(close):
-        return None
-    i, j = (int(v) for v in close[0])
-    return i, j, float(d[i, j])
+    for i, p in enumerate(points):
+        for j in range(i + 1, len(points)):
+            d = gap(p, points[j])
+            if d < least:
+                return i, j, float(d)
+    return None
 
 
 def number(v: float) -> str:
