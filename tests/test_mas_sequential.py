@@ -19,9 +19,11 @@ import pytest
 from mas_bdd.abstraction.grid import wrapped_gap
 from mas_bdd.io import load_spec, summary
 from mas_bdd.io.families import ring_swap
+from mas_bdd.io.results import domain_cells
 from mas_bdd.mas import Condition, Method, synthesize
 from mas_bdd.sim import simulate
-from mas_bdd.synthesis.product import good_states
+from mas_bdd.sim.refined import RefinedController
+from mas_bdd.synthesis.product import first_states, good_states
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 
@@ -213,3 +215,26 @@ def test_summary_records_the_orders(paper3):
     assert [p["agent"] for p in s["sequential"]["plans"]] == ["a1", "a2", "a3"]
     # one joint state a step of the clock: the controller is defined on its closed loop only
     assert s["controller"]["product_states"] == paper3.memory.var.card
+
+
+def _domain_cells_at_once(refined) -> int:
+    """The definition of ``domain_cells`` in one quantification: joint cells from which
+    every automaton state all the tasks can start in is won, at some value of the rest."""
+    c, ctx = refined.controller, refined.controller.ctx
+    start = ctx.true
+    for a in refined.agents:
+        start &= first_states(ctx, a.automaton, a.q, a.atoms)
+    qs = [a.q for a in refined.agents]
+    cells = [v for a in refined.agents for v in a.x]
+    won = ctx.forall(~start | c.domain(), qs)
+    return ctx.count(ctx.exist(won, [v for v in c.state if v not in cells + qs]), cells)
+
+
+@pytest.mark.parametrize("method", ["sequential", "proposed"])
+def test_domain_cells_quantify_agent_by_agent_as_at_once(paper3, method):
+    """The agent-by-agent quantification (linear in the agents, the bench's measure) and
+    the one-shot definition (exponential on sequential controllers) count alike."""
+    r = paper3 if method == "sequential" else synthesize(
+        load_spec(SPECS / "paper-2-agents.toml"), method)
+    refined = RefinedController.of(r)
+    assert domain_cells(refined) == _domain_cells_at_once(refined) > 0

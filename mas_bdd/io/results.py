@@ -90,12 +90,13 @@ def domain_cells(refined: RefinedController) -> int:
     domain in product states (cells with automaton states) is ``domain_size``."""
     c = refined.controller
     ctx = c.ctx
-    start = ctx.true
-    for a in refined.agents:
-        start &= first_states(ctx, a.automaton, a.q, a.atoms)
+    # ∀q₁…qₙ (∧ₖ startₖ → won) one agent at a time: startₖ holds xₖ and qₖ alone, so the
+    # implications nest, and no conjunction of every agent's start is ever built
+    won = c.domain()
+    for a in reversed(refined.agents):
+        won = ctx.forall(~first_states(ctx, a.automaton, a.q, a.atoms) | won, [a.q])
     qs = [a.q for a in refined.agents]
     cells = [v for a in refined.agents for v in a.x]
-    won = ctx.forall(~start | c.domain(), qs)
     rest = [v for v in c.state if v not in cells and v not in qs]
     return ctx.count(ctx.exist(won, rest), cells)
 
