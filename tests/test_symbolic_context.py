@@ -148,6 +148,23 @@ def test_eq_in_set_valid(card, backend):
     assert ctx.count(ctx.eq(xp, card - 1), [xp]) == 1
 
 
+def test_valid_in_restricts_without_the_interleaved_valid_set():
+    """Interleaved variables of card 3: their joint valid set has exponentially many
+    nodes, a point restricted with ``valid_in`` stays a point, and both agree."""
+    ctx = Context()
+    vs = ctx.declare_block([(f"v{k}", 3) for k in range(10)], primed=False)
+    assert ctx.nodes(ctx.valid(vs)) > 2 ** 9
+    point = ctx.true
+    for k, v in enumerate(vs):
+        point &= ctx.eq(v, k % 3)
+    half = ctx.in_set(vs[0], [0, 1]) | ctx.eq(vs[9], 2)
+    for u in (point, half, ctx.true):
+        assert ctx.valid_in(u, vs) == u & ctx.valid(vs)
+    assert ctx.valid_in(point, vs) == point
+    assert ctx.count(half, vs) == 2 * 3 ** 9 + 3 ** 9 - 2 * 3 ** 8  # v0 < 2 or v9 = 2
+    assert ctx.count(ctx.true, vs) == 3 ** 10
+
+
 def test_card_one_variable():
     ctx = Context()
     (x,) = ctx.declare_block([("x", 1)])

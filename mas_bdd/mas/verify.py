@@ -316,7 +316,7 @@ def _projections(ctx: Context, controller: Controller, memory: Memory | None,
             return None, f"the memory's update is not a function of {m.name!r}"
     own = [[*t.state, t.model.u] for t in tasks]
     everything = [v for vs in own for v in vs]
-    valid = ctx.valid(everything + ([] if memory is None else [memory.var]))
+    read = everything + ([] if memory is None else [memory.var])
     if len(tasks) > 1:
         # a product's restriction to a product set of states is a product: the hull of
         # the states a few steps from the start is a cheap one to try first (while
@@ -326,11 +326,11 @@ def _projections(ctx: Context, controller: Controller, memory: Memory | None,
         hull = ctx.true
         for t in tasks:
             hull &= ctx.exist(near, [v for u in tasks if u is not t for v in u.state])
-        if not _is_product(ctx, _union(ctx, [p & hull for p in controller.parts]) & valid,
-                           own, everything):
+        if not _is_product(ctx, ctx.valid_in(_union(ctx, [p & hull for p in controller.parts]),
+                                             read), own, everything):
             return None, (f"the controller is not the conjunction of its per-agent "
                           f"projections (already on the states {PROBE} steps from the start)")
-    c = controller.relation & valid
+    c = ctx.valid_in(controller.relation, read)
     if not _is_product(ctx, c, own, everything):
         return None, "the controller is not the conjunction of its per-agent projections"
     return [ctx.exist(c, [v for v in everything if v not in vs]) for vs in own], (

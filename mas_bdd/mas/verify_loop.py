@@ -59,9 +59,7 @@ class Loop:
         self.state = [v for t in tasks for v in t.state]
         if memory is not None:
             self.state.append(memory.var)
-        self.valid = ctx.valid(self.state)
         self.parts = tuple(parts)
-        self.valid_inputs = ctx.valid(self.inputs)
         values = {v: x for t in tasks for v, x in t.initial.items()}
         if memory is not None:
             values[memory.var] = memory.initial
@@ -84,7 +82,7 @@ class Loop:
         w = self.ctx.false
         for part in self.parts:
             w |= s & part
-        return w & self.valid_inputs
+        return self.ctx.valid_in(w, self.inputs)
 
     def image(self, s: BDDNode) -> BDDNode:
         """The successors of the states ``s``."""
@@ -95,7 +93,7 @@ class Loop:
         for t in self.tasks:
             w = ctx.and_exists(w, t.model.transitions, [*t.model.x, t.model.u])
             w = ctx.and_exists(w, t.delta, [t.q])
-        return ctx.unprime(w, self.state) & self.valid
+        return ctx.valid_in(ctx.unprime(w, self.state), self.state)
 
     def layers(self, steps: int | None = None, nodes: int | None = None) -> list[BDDNode]:
         """The states reachable in at most ``steps`` steps (all by default), by distance

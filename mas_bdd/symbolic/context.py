@@ -220,8 +220,15 @@ class Context:
         return self.bdd.cube(cube)
 
     def valid(self, vars_: Iterable[IntVar]) -> BDDNode:
-        """Codes that denote values (``var < card`` for each variable)."""
-        u = self.true
+        """Codes that denote values (``var < card`` for each variable).  With the bits of
+        many variables interleaved this set is exponential in their number (each pending
+        comparison is remembered across the others' bits): to restrict a set, use
+        :meth:`valid_in`."""
+        return self.valid_in(self.true, vars_)
+
+    def valid_in(self, u: BDDNode, vars_: Iterable[IntVar]) -> BDDNode:
+        """``u`` restricted to codes that denote values of ``vars_``, one variable at a
+        time: as small as ``u`` allows, never the whole set :meth:`valid`."""
         for v in vars_:
             if v.card < (1 << v.nbits):
                 if v.name not in self._below:  # built once per variable
@@ -330,7 +337,7 @@ class Context:
         if extra:
             raise ValueError(f"count over {[v.name for v in vars_]} but the set depends on "
                              f"{sorted(extra)[:4]}")
-        w = u & self.valid(vars_)
+        w = self.valid_in(u, vars_)
         if w == self.false:
             return 0
         return int(round(self.bdd.count(w, nvars=len(names))))
@@ -338,7 +345,7 @@ class Context:
     def values(self, u: BDDNode, vars_: Sequence[IntVar]) -> Iterator[tuple[int, ...]]:
         """Every value tuple of ``vars_`` in ``u`` (``u`` must depend only on them)."""
         names = self.bit_names(vars_)
-        w = u & self.valid(vars_)
+        w = self.valid_in(u, vars_)
         for assignment in self.bdd.pick_iter(w, care_vars=names):
             yield tuple(
                 sum(int(assignment[b]) << (v.nbits - 1 - k) for k, b in enumerate(v.bits))
