@@ -159,7 +159,10 @@ def test_bench_plots_start_at_zero_with_plain_log_ticks_and_name_the_cap(figures
                              time_total=float(n) if n < 4 else None,
                              status="ok" if n < 4 else ("timeout" if n == 4 else
                                                         "out-of-memory"))
-                      for n in (2, 3, 4, 5)])
+                      for n in (2, 3, 4, 5)]
+                   + [record(source="ring-swap", spec=f"ring-{n}", agents=n, method="monolithic",
+                             time_total=float(n), status="ok" if n < 3 else "unrealisable")
+                      for n in (2, 3)])
     plots.plot_all(tmp_path / "p", {"medians": rows,
                                     "config": {"timeout": 9.0, "memory_gb": 4}})
     size, time_, agents = figures
@@ -171,3 +174,7 @@ def test_bench_plots_start_at_zero_with_plain_log_ticks_and_name_the_cap(figures
     labels = [t.get_text() for t in agents.legends[0].get_texts()]
     assert "proposed: not finished, time cap (9 s)" in labels
     assert "proposed: not finished, memory cap (4 GiB)" in labels
+    assert "monolithic: no controller (unrealisable)" in labels
+    ringed = [line for line in ax.get_lines()
+              if line.get_label() == "monolithic: no controller (unrealisable)"]
+    assert [tuple(line.get_xydata()[0]) for line in ringed] == [(3.0, 3.0)]

@@ -4,8 +4,9 @@ When γ varies: γ against controller size and γ against synthesis time, one pa
 problem (and cell width η), one line per method and a dashed one for the proposed
 method's pruned Ĉ_S (the paper's Fig. 1; an unrealisable point is a cross on the time
 panel).  When the number of agents varies (a family):
-synthesis time against agents on a log scale, one line per method (and γ, η), runs that
-did not finish at the top of the panel, marked by the cap that stopped them (a cross for
+synthesis time against agents on a log scale, one line per method (and γ, η), points
+where a run finished without a controller ringed, runs that did not finish at the top
+of the panel, marked by the cap that stopped them (a cross for
 the time cap, a triangle for the memory cap).  Time axes start at zero (linear) and log
 axes have plain tick labels.
 """
@@ -111,6 +112,12 @@ def _agents_plot(prefix: Path, rows: list[dict[str, Any]], config: dict[str, Any
             if xy:
                 (line,) = ax.plot(*zip(*xy, strict=True), "o-", label=name, markersize=4)
                 color = line.get_color()
+            failed = [(r["agents"], r["time_total"]) for r in pts
+                      if r["time_total"] is not None and r["status"] != "ok"]
+            if failed:  # finished without a controller (in some run): its time, ringed
+                ax.plot(*zip(*failed, strict=True), "o", markersize=10, color=color,
+                        markerfacecolor="none", linestyle="none",
+                        label=f"{name}: no controller (unrealisable)")
             for status, (marker, cap) in CAPS.items():
                 lost = [r["agents"] for r in pts if r["time_total"] is None
                         and r["status"].endswith(status)]
