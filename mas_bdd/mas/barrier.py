@@ -167,15 +167,19 @@ def displacement(model: SymbolicModel, dims: tuple[int, ...]) -> float:
 
 
 def pair_geometry(barrier: PairBarrier, mi: SymbolicModel, pi: tuple[int, ...],
-                  mj: SymbolicModel, pj: tuple[int, ...]) -> PairGeometry:
+                  mj: SymbolicModel, pj: tuple[int, ...],
+                  moves: tuple[float, float] | None = None) -> PairGeometry:
     """The barrier between agent ``i`` (model ``mi``, position dimensions ``pi``) and
-    ``j``; η_max is the widest cell of either agent on a position dimension."""
+    ``j``; η_max is the widest cell of either agent on a position dimension.  ``moves``:
+    both agents' :func:`displacement` when the caller has them (one per agent, not one
+    per pair: it reads every transition)."""
     if barrier.distance < 0 or barrier.lipschitz < 0:
         raise BarrierError("barrier distance and Lipschitz constant must be non-negative")
     dist = PairDistance(mi, pi, mj, pj)
     eta_max = max([mi.grid.eta[d] for d in pi] + [mj.grid.eta[d] for d in pj])
+    move_i, move_j = (displacement(mi, pi), displacement(mj, pj)) if moves is None else moves
     return PairGeometry(barrier, dist, barrier.distance + barrier.lipschitz * eta_max / 2,
-                        displacement(mi, pi) + displacement(mj, pj))
+                        move_i + move_j)
 
 
 def pair_terms(barrier: PairBarrier, mi: SymbolicModel, pi: tuple[int, ...],

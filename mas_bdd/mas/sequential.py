@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mas_bdd.abstraction import Grid
-from mas_bdd.mas.barrier import BarrierError, PairGeometry, pair_geometry
+from mas_bdd.mas.barrier import BarrierError, PairGeometry, displacement, pair_geometry
 from mas_bdd.mas.problem import Alpha, Problem
 from mas_bdd.mas.result import AgentPlan, Condition, Ordering
 from mas_bdd.mas.setup import Clock, ProblemError, holds, solve_tasks
@@ -181,11 +181,13 @@ class Planner:
     def __post_init__(self) -> None:
         index = {a.name: i for i, a in enumerate(self.problem.agents)}
         self.alpha = self.problem.alpha_fn()
+        agents, models = self.problem.agents, [p.model for p in self.products]
+        moves = [displacement(m, a.position_dims) for m, a in zip(models, agents, strict=True)]
         try:
             for b in self.problem.barriers:
                 i, j = index[b.first], index[b.second]
-                g = pair_geometry(b, self.products[i].model, self.problem.agents[i].position_dims,
-                                  self.products[j].model, self.problem.agents[j].position_dims)
+                g = pair_geometry(b, models[i], agents[i].position_dims, models[j],
+                                  agents[j].position_dims, (moves[i], moves[j]))
                 g.levels(self.alpha)  # checks α on this barrier's radii
                 self._pairs[(i, j)] = self._pairs[(j, i)] = g
         except BarrierError as e:
