@@ -63,6 +63,8 @@ class Variant:
     lipschitz: float
     gamma: float
     wrap: bool = False  # x0 periodic, of period ``size``: the arena is a ring
+    # each agent's cell widths (starts and boxes stay in the arena's units)
+    etas: tuple[tuple[float, float], tuple[float, float]] = ((1.0, 1.0), (1.0, 1.0))
     # what each method must find (realisable, failed step): pins the variants' purpose
     expect: dict[str, tuple[bool, str | None]] = field(default_factory=dict)
 
@@ -89,6 +91,7 @@ class Variant:
         ]
         for i, s in enumerate(self.starts):
             lines += ["[[agents]]", f'name = "a{i + 1}"', f"initial = {vec(s)}",
+                      f"eta = {vec(self.etas[i])}",
                       f'task = "F t{i + 1} & G !({avoid})"']
         lines += ["[barrier]", f"distance = {self.distance!r}",
                   f"lipschitz = {self.lipschitz!r}", f"gamma = {self.gamma!r}",
@@ -157,6 +160,14 @@ VARIANTS = [
             obstacles={"o": ((3.6, 5.4), (1.6, 2.4))},
             targets=(cell_box(0, 4), cell_box(4, 0)), starts=((1, 0), (3, 4)),
             expect=BOTH),
+    # agents of different cell widths, one with anisotropic cells: the margin L·η_max/2
+    # takes the widest cell of the pair (1), so the distance 1.0 of centres is unsafe
+    replace(BASE, name="aniso-vs-fine", size=4, etas=((1.0, 0.5), (0.5, 0.5)),
+            obstacles={"obs": small_box(1, 2)}, targets=(cell_box(3, 3), cell_box(0, 3)),
+            starts=((0, 0), (3, 0)), distance=0.6, gamma=0.5, expect=BOTH),
+    replace(BASE, name="coarse-vs-fine", size=4, etas=((1.0, 1.0), (0.5, 0.5)),
+            obstacles={"obs": small_box(1, 2)}, targets=(cell_box(3, 3), cell_box(0, 3)),
+            starts=((0, 0), (3, 0)), distance=0.6, gamma=0.5, expect=BOTH),
     # the agents start in neighbouring cells, outside Ŝ
     replace(BASE, name="too-close", distance=1.0, starts=((1, 0), (2, 1)),
             expect={"proposed": (False, "compose"), "monolithic": (False, "compose")}),
@@ -197,9 +208,11 @@ def box_meets(lo_c: np.ndarray, hi_c: np.ndarray, box: Box, v: Variant) -> np.nd
 
 @dataclass
 class ExplicitAgent:
-    """One agent: cells ``k = i * size + j`` (i along x0), successors, labels, product."""
+    """One agent: cells ``k = i * shape[1] + j`` (i along x0), successors, labels,
+    product."""
 
-    size: int
+    shape: tuple[int, int]  # cells per axis
+    eta: tuple[float, float]
     centres: np.ndarray  # (n, 2)
     succ: np.ndarray  # (n, m) successor cell, -1 where the input is inadmissible
     target: np.ndarray  # (n,) bool
@@ -230,7 +243,7 @@ class ExplicitAgent:
         return self.start * MONITOR + self.step(WAIT, self.start)
 
     def cell_index(self, i: int, j: int) -> int:
-        return i * self.size + j
+        return i * self.shape[1] + j
 
 
 def monitor(q: int, target: bool, obstacle: bool) -> int:
@@ -242,23 +255,28 @@ def monitor(q: int, target: bool, obstacle: bool) -> int:
 
 
 def explicit_agent(v: Variant, k: int) -> ExplicitAgent:
-    n = v.size
-    idx = np.array([(i, j) for i in range(n) for j in range(n)], dtype=float)
-    centres = idx  # lower = 0, η = 1
-    lo_c, hi_c = centres - 0.5, centres + 0.5
+    """Agent ``k`` of ``v`` on its own grid: centres ``0, η, …, size − 1`` per axis."""
+    eta = np.array(v.etas[k])
+    assert not v.wrap or eta[0] == 1, "the ring's period is size: unit cells along x0"
+    shape = (round((v.size - 1) / eta[0]) + 1, round((v.size - 1) / eta[1]) + 1)
+    idx = np.array(list(itertools.product(range(shape[0]), range(shape[1]))), dtype=float)
+    centres = idx * eta  # lower = 0
+    lo_c, hi_c = centres - eta / 2, centres + eta / 2
     inputs = np.array(v.inputs, dtype=float)
     nxt = centres[:, None, :] + inputs[None, :, :]
     if v.wrap:
-        nxt[..., 0] = np.mod(nxt[..., 0], n)
-    on = np.all((nxt >= -TOL) & (nxt <= n - 1 + TOL), axis=-1)
-    flat = (np.rint(nxt[..., 0]) * n + np.rint(nxt[..., 1])).astype(np.int64)
-    succ = np.where(on, flat, -1)
+        nxt[..., 0] = np.mod(nxt[..., 0], v.size)
+    on = np.all((nxt >= -TOL) & (nxt <= v.size - 1 + TOL), axis=-1)
+    cell = np.rint(nxt / eta).astype(np.int64)
+    assert np.allclose(cell * eta, nxt), "inputs must move by whole cells"
+    succ = np.where(on, cell[..., 0] * shape[1] + cell[..., 1], -1)
     target = box_inside(lo_c, hi_c, v.targets[k], v)
     obstacle = np.zeros(len(centres), dtype=bool)
     for b in v.obstacles.values():
         obstacle |= box_meets(lo_c, hi_c, b, v)
-    si, sj = v.starts[k]
-    return ExplicitAgent(n, centres, succ, target, obstacle, si * n + sj)
+    si, sj = np.rint(np.array(v.starts[k]) / eta).astype(int)
+    return ExplicitAgent(shape, tuple(v.etas[k]), centres, succ, target, obstacle,
+                         int(si) * shape[1] + int(sj))
 
 
 class ExplicitGame:
@@ -342,8 +360,9 @@ class Oracle:
 
 def barrier_terms(v: Variant, a1: ExplicitAgent, a2: ExplicitAgent,
                   gamma: float) -> tuple[np.ndarray, np.ndarray]:
-    """Ŝ over (cell1, cell2) and keep over (cell1, cell2, u1, u2), from cell centres."""
-    eta_max = 1.0
+    """Ŝ over (cell1, cell2) and keep over (cell1, cell2, u1, u2), from cell centres;
+    η_max is the widest cell of either agent (both axes are positions)."""
+    eta_max = max(*a1.eta, *a2.eta)
     margin = v.lipschitz * eta_max / 2
 
     def B(p, q):
@@ -471,7 +490,7 @@ class Symbolic:
         for k, (a, p, part) in enumerate(zip(self.agents, self.r.agents, divmod(s, self.n2),
                                               strict=True)):
             cell, m = divmod(part, MONITOR)
-            x0, x1 = divmod(cell, a.size)
+            x0, x1 = divmod(cell, a.shape[1])
             q = min(q for q, mm in self.phi[k].items() if mm == m)
             out.update({p.model.x[0]: x0, p.model.x[1]: x1, p.q: q})
         return out
@@ -536,7 +555,8 @@ def test_abstraction_matches_explicit_successors(runs, name):
     for a, p in zip(sym.agents, r.agents, strict=True):
         m = p.model
         got = set(r.ctx.values(m.transitions, [*m.x, m.u, *m.x_post]))
-        want = {(*divmod(k, v.size), u, *divmod(int(a.succ[k, u]), v.size))
+        w = a.shape[1]
+        want = {(*divmod(k, w), u, *divmod(int(a.succ[k, u]), w))
                 for k in range(a.cells) for u in range(len(v.inputs)) if a.succ[k, u] >= 0}
         assert got == want, (p.model.x, sorted(got ^ want)[:5])
     code = tuple(r.initial[var] for var in sym.state_vars())
