@@ -645,8 +645,9 @@ def test_several_initial_states_get_a_fresh_initial_state():
     a = aut.bdd.var("a")
     assert aut.edges[2] == ((a, 0), (a, 1), (~a, 0), (~a, 1))
     assert not aut.is_deterministic() and not aut.is_complete()
-    # Both initial states deterministic on disjoint letters: the result stays deterministic.
-    text = STATE_LABELS.replace("Start: 0", "Start: 0\nStart: 1")
+    # Both initial states deterministic on disjoint letters: the result stays deterministic
+    # (HOA's `deterministic` allows one initial state, so the header no longer says it).
+    text = STATE_LABELS.replace("Start: 0", "Start: 0\nStart: 1").replace(" deterministic", "")
     aut = from_hoa(text)
     assert aut.initial == 2 and aut.is_deterministic()
     assert verdicts(aut, [([], [A, E]), ([], [E, A]), ([], [A])]) == [True, True, False]
@@ -863,6 +864,71 @@ def test_malformed_hoa(old, new, line, column, words):
     e = error_of(GOOD.replace(old, new, 1))
     assert words in e.message, e.message
     assert (e.line, e.column) == (line, column), str(e)
+
+
+def declaring(prop: str, old: str = "", new: str = "") -> str:
+    """GOOD with ``properties: prop`` (line 6) and ``old`` in the body replaced by ``new``."""
+    assert old in GOOD
+    text = GOOD.replace(old, new, 1) if old else GOOD
+    return text.replace("--BODY--", f"properties: {prop}\n--BODY--")
+
+
+@pytest.mark.parametrize(("prop", "edit", "where", "words"), [
+    # state 1 (line 11) has no marks: not every state is in exactly one set
+    ("colored", ("", ""), (11, 8), "state 1 is in 0 acceptance sets, but `properties:` "
+     "declares `colored` (line 6)"),
+    # with edge marks, every edge: state 0's first edge (line 9) is in no set
+    ("colored", ("State: 0 {0}\n[0 & !1] 1\n[!0 | 1] 0\nState: 1\n[t] 0",
+                 "State: 0\n[0 & !1] 1\n[!0 | 1] 0\nState: 1\n[t] 0 {0}"), (9, 1),
+     "this edge of state 0 is in 0 acceptance sets"),
+    ("state-acc", ("[t] 0", "[t] 0 {0}"), (12, 1), "declares `state-acc` (line 6)"),
+    # the edges of state 0 cover every letter, [t] too: make a hole, then an overlap
+    ("complete", ("[!0 | 1] 0", "[!0] 0"), (8, 8), "state 0 has no edge for some letter"),
+    ("deterministic", ("[!0 | 1] 0", "[t] 0"), (8, 8), "two edges of state 0 share a letter"),
+])
+def test_declared_properties_that_lie_are_refused(prop, edit, where, words):
+    e = error_of(declaring(prop, *edit))
+    assert words in e.message, e.message
+    assert (e.line, e.column) == where, str(e)
+
+
+@pytest.mark.parametrize("prop", ["complete", "deterministic", "state-acc"])
+def test_declared_properties_that_hold_are_read(prop):
+    aut = from_hoa(declaring(prop))
+    assert aut.is_complete() and aut.is_deterministic()
+
+
+def test_second_initial_state_is_not_deterministic():
+    e = error_of(declaring("deterministic", "Start: 0", "Start: 0\nStart: 1"))
+    assert "a second initial state" in e.message and (e.line, e.column) == (4, 8), str(e)
+
+
+def test_colored_is_written_only_when_every_state_has_one_mark():
+    """Some states marked, others not: no `colored` (written, then read back with its
+    properties checked); every state or edge in one set: `colored`."""
+    bdd = new_manager(["a"])
+    a = bdd.var("a")
+    edges = [[(a, 1), (~a, 0)], [(bdd.true, 0)]]
+    for marks, colored in [([{0}, ()], False), ([(), {0}], False), ([{0}, {0}], True)]:
+        text = to_hoa(Automaton(("a",), bdd, 2, 0, edges, Acceptance.buchi(), marks))
+        assert ("colored" in text.split("\n")[6]) == colored, text
+        assert from_hoa(text).marks == tuple(frozenset(m) for m in marks)
+    parity = Acceptance(K.PARITY_MIN_EVEN, 2)
+    text = to_hoa(Automaton(("a",), bdd, 2, 0, edges, parity, [{1}, {0}]))
+    assert text.splitlines()[6] == ("properties: trans-labels explicit-labels state-acc "
+                                    "colored complete deterministic")
+    text = to_hoa(Automaton(("a",), bdd, 2, 0, edges, parity, [{1}, ()]))
+    assert text.splitlines()[6] == ("properties: trans-labels explicit-labels state-acc "
+                                    "complete deterministic")
+
+
+def test_colored_transition_marks_are_checked_per_edge():
+    assert from_hoa(OWL_STYLE_PARITY).num_states == 4  # colored: every edge in one set
+    # (no automaton alive while an error is raised: a cycle through the traceback may
+    # free its manager before its nodes)
+    e = error_of(OWL_STYLE_PARITY.replace("[1] 0 {0}", "[1] 0"))
+    assert "this edge of state 0 is in 0 acceptance sets" in e.message
+    assert (e.line, e.column) == (12, 1), str(e)
 
 
 def test_error_shows_the_line_with_a_caret():

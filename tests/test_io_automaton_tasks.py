@@ -85,7 +85,8 @@ def test_incomplete_automaton_gets_a_rejecting_sink(tmp_path):
 
 
 @pytest.mark.parametrize(("hoa", "words"), [
-    (HOA.replace('State: 0 "wait a"\n', 'State: 0 "wait a"\n[0] 0\n'),
+    (HOA.replace('State: 0 "wait a"\n', 'State: 0 "wait a"\n[0] 0\n')
+        .replace(" deterministic", ""),
      "not deterministic: state 0 has two edges on the letter a & !obs"),
     (HOA.replace("Acceptance: 1 Inf(0)", "Acceptance: 4 (Fin(0) & Inf(1)) | (Fin(2) & Inf(3))")
         .replace("acc-name: Buchi\n", ""), "cannot be used yet"),

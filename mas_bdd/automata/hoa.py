@@ -22,8 +22,12 @@ Format: https://adl.github.io/hoaf/ (the `ltl2tgba`/Owl output style). What we r
   still deterministic. Universal branching (`Start: 0&1`, `1&2` as a destination) is
   rejected, and so is an automaton without states or without an initial state;
 - `--ABORT--` discards the automaton being read; comments `/* ... */` (nested) and
-  `properties:`, `tool:`, `name:` and other lower-case header items are ignored. An unknown
-  upper-case header item changes the meaning of the automaton (HOA's rule) and is an error.
+  `tool:`, `name:` and other lower-case header items are ignored. An unknown upper-case
+  header item changes the meaning of the automaton (HOA's rule) and is an error;
+- `properties:` that the body can contradict are checked, and a lie is an error at the
+  offending state or edge: `colored` (every state, or with edge marks every edge, in
+  exactly one set), `state-acc` (no marks on edges), `complete`, `deterministic` (one
+  initial state, no two edges of a state on one letter). Other properties are ignored.
 
 What we write: one `State:` per state with its name and marks (on the edges instead for
 transition-based automata), explicit labels over AP indices (an irredundant sum of
@@ -43,7 +47,7 @@ from .acceptance import Acceptance
 from .automaton import Automaton
 from .bdd import new_manager
 from .condition import AccCondition, UnsupportedCondition, classify
-from .hoa_lex import HOAError, Kind, Token, fail, tokenize
+from .hoa_lex import HOAError, Kind, Token, fail, position, tokenize
 
 __all__ = [
     "HOAError",
@@ -209,7 +213,8 @@ class _Reader:
                 self.next()
         elif name == "properties":
             while self.at(Kind.IDENT):
-                self.next()
+                prop = self.next()
+                h.properties.setdefault(prop.text, prop)
         elif name[0].isupper():
             self.fail(tok, f"header item `{tok.text}` is not supported (upper-case items "
                       "change the meaning of the automaton)")
@@ -356,6 +361,7 @@ class _Header:
     acceptance: AccCondition | None = None
     acceptance_token: Token | None = None
     acc_name: list[str] = field(default_factory=list)
+    properties: dict[str, Token] = field(default_factory=dict)  # name -> its first token
 
 
 class _Labels:
@@ -474,9 +480,14 @@ def _build(reader: _Reader, h: _Header, states: dict[int, _State]) -> Automaton:
             assert expr is not None
             plan[q].append((expr, e.dst, edge_marks))
 
+    _check_marks(reader, h, states, n)
     labels.start(h)
     edges = [[(labels.implicit(x) if isinstance(x, int) else labels.bdd_of(x), dst, m)
               for x, dst, m in out] for out in plan]
+    lie = _label_lie(reader, h, states, edges, labels.bdd)
+    if lie is not None:
+        edges = labels = None  # the error must hold no BDD nodes (see _Labels)
+        reader.fail(*lie)
     if trans_marks and any(len({m for _, _, m in out}) > 1 for out in edges):
         return _split(h, labels.bdd, acceptance, edges, names)
     marks = [next(iter({m for _, _, m in out}), own[q]) for q, out in enumerate(edges)]
@@ -494,6 +505,69 @@ def _build(reader: _Reader, h: _Header, states: dict[int, _State]) -> Automaton:
         acceptance=acceptance, marks=marks,
         state_names=[name or "" for name in names] if named else None,
     )
+
+
+def _declared(reader: _Reader, h: _Header, prop: str) -> str:
+    """How an error names a declared property: ``properties: prop`` and its line."""
+    line, _ = position(reader.text, h.properties[prop].pos)
+    return f"`properties:` declares `{prop}` (line {line})"
+
+
+def _check_marks(reader: _Reader, h: _Header, states: dict[int, _State], n: int) -> None:
+    """Refuse ``state-acc`` with marks on an edge, and ``colored`` where a state (state
+    marks only) or an edge (with edge marks) is not in exactly one acceptance set; HOA's
+    set numbers, before any renumbering."""
+    edge_marked = [e for s in states.values() for e in s.edges if e.marks]
+    if "state-acc" in h.properties and edge_marked:
+        reader.fail(edge_marked[0].token, "this edge carries acceptance marks, but "
+                    + _declared(reader, h, "state-acc"))
+    if "colored" not in h.properties:
+        return
+    if not any(e.marks is not None for s in states.values() for e in s.edges):
+        for q in range(n):
+            s = states.get(q)
+            count = 0 if s is None else len({t.value for t in s.marks})
+            if count != 1:
+                reader.fail(h.first if s is None else s.token, f"state {q} is in {count} "
+                            "acceptance sets, but " + _declared(reader, h, "colored"))
+        return
+    for q, s in states.items():
+        for e in s.edges:
+            count = len({t.value for t in s.marks | (e.marks or frozenset())})
+            if count != 1:
+                reader.fail(e.token, f"this edge of state {q} is in {count} acceptance "
+                            "sets, but " + _declared(reader, h, "colored"))
+
+
+def _label_lie(reader: _Reader, h: _Header, states: dict[int, _State],
+               edges: list[list[tuple[Any, int, frozenset[int]]]],
+               bdd: Any) -> tuple[Token, str] | None:
+    """Where the labels contradict a declared ``complete`` (a state missing a letter) or
+    ``deterministic`` (two initial states, or two edges of a state sharing a letter): the
+    token to point at and the message, holding no BDD node."""
+    def at(q: int) -> Token:
+        return states[q].token if q in states else h.first
+
+    if "deterministic" in h.properties:
+        if len({t.value for t in h.starts}) > 1:
+            return h.starts[1], ("a second initial state, but "
+                                 + _declared(reader, h, "deterministic"))
+        for q, out in enumerate(edges):
+            seen = bdd.false
+            for label, _, _ in out:
+                if seen & label != bdd.false:
+                    return at(q), (f"two edges of state {q} share a letter, but "
+                                   + _declared(reader, h, "deterministic"))
+                seen |= label
+    if "complete" in h.properties:
+        for q, out in enumerate(edges):
+            union = bdd.false
+            for label, _, _ in out:
+                union |= label
+            if union != bdd.true:
+                return at(q), (f"state {q} has no edge for some letter, but "
+                               + _declared(reader, h, "complete"))
+    return None
 
 
 def _split(h: _Header, bdd: Any, acceptance: Acceptance,
