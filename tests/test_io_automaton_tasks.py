@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from spec_edits import SPECS
 
-from mas_bdd.automata import AutomatonError, for_games, from_hoa
+from mas_bdd.automata import AcceptanceKind, AutomatonError, for_games, from_hoa
 from mas_bdd.cli import main
 from mas_bdd.io import SpecError, load_spec
 from mas_bdd.ltl import holds_on_lasso, parse
@@ -138,16 +138,19 @@ def test_patrol_by_generalized_buchi_automaton(tmp_path):
         assert int(np.sum(inside[1:] & ~inside[:-1])) >= 5
 
 
-def test_several_marks_per_state_are_refused():
-    hoa = (HOA.replace("Acceptance: 1 Inf(0)", "Acceptance: 2 Fin(0)&Fin(1)")
-           .replace("acc-name: Buchi\n", "")
+def test_several_marks_per_state_are_refused(tmp_path):
+    """A parity automaton (read fine) with a state in two sets: no game takes it."""
+    hoa = (HOA.replace("Acceptance: 1 Inf(0)", "Acceptance: 2 Inf(0) | Fin(1)")
+           .replace("acc-name: Buchi", "acc-name: parity min even 2")
            .replace('State: 2 "round done" {0}', 'State: 2 "round done" {0 1}'))
-    try:
-        aut = from_hoa(hoa)
-    except ValueError:
-        return  # not even readable as one of our conditions: refused on reading
-    with pytest.raises(AutomatonError, match="at most one set per state"):
+    aut = from_hoa(hoa)
+    assert aut.acceptance.kind is AcceptanceKind.PARITY_MIN_EVEN and aut.marks[2] == {0, 1}
+    with pytest.raises(AutomatonError, match=r"state 2 is in the acceptance sets \[0, 1\]"):
         for_games(aut)
+    del aut  # no automaton alive while the spec's error is raised
+    with pytest.raises(SpecError, match="at most one set per state") as info:
+        load_spec(copy(tmp_path, hoa))
+    assert info.value.field == "agents[0].automaton"
 
 
 @pytest.mark.parametrize(("edits", "words"), [
