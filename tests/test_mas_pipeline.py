@@ -16,6 +16,7 @@ import pytest
 
 from mas_bdd.io.spec import load_spec
 from mas_bdd.mas import STEPS, Method, Result, pair_terms, synthesize
+from mas_bdd.sim import simulate
 from mas_bdd.symbolic import BDDNode, Context
 
 ROOT = Path(__file__).parents[1]
@@ -282,12 +283,23 @@ def test_controller_independent_of_variable_layout(problem, by_gamma, monolithic
     assert transfer(inter.controller.relation, inter.ctx, ctx) == agents.controller.relation
 
 
-def test_progress_local_controllers_give_a_result(problem):
+def test_progress_local_controllers_win_inside_the_permissive_ones(problem, by_gamma):
+    """Progress local controllers allow fewer moves than the permissive ones, so Ĉ_S and
+    the winning domain can only shrink; on the paper's spec they still win, and the
+    closed loop reaches both targets without a collision or an obstacle."""
     r = synthesize(problem, "proposed", local="progress")
-    assert isinstance(r, Result)
-    assert r.realizable == (r.controller is not None)
-    if not r.realizable:
-        assert r.failed_step in STEPS and r.message
+    assert r.realizable and r.failed_step is None, r.message
+    full = by_gamma[0.5]
+    ctx = full.ctx
+    assert subset(ctx, transfer(r.safety_controller().relation, r.ctx, ctx),
+                  full.safety_controller().relation)
+    assert subset(ctx, transfer(r.controller.domain(), r.ctx, ctx), full.controller.domain())
+    assert r.safety_controller().contains(r.controller)
+    (b,) = problem.barriers
+    for seed in range(2):
+        sim = simulate(r, seed=seed)
+        assert all(sim.reached.values()) and sim.obstacle_hits == 0, seed
+        assert sim.min_distance >= b.distance, seed
 
 
 # ---------------------------------------------------------------- unrealisable specs
