@@ -2,13 +2,20 @@
 and the same result with or without a listener; ``run --quiet`` writes nothing to
 standard error."""
 
+from collections.abc import Callable
 from pathlib import Path
 
 from mas_bdd.cli import main
 from mas_bdd.io import load_spec
-from mas_bdd.mas import STEPS, synthesize
+from mas_bdd.mas import STEPS, Result, synthesize
+from mas_bdd.symbolic import BDDNode
 
 SPEC = Path(__file__).resolve().parents[1] / "specs" / "paper-2-agents.toml"
+
+
+def same_relation(a: Result, b: Result, part: Callable[[Result], BDDNode]) -> bool:
+    """Whether ``part`` of two runs (two managers, the same variable names) is one set."""
+    return a.ctx.bdd.copy(part(a), b.ctx.bdd) == part(b)
 
 
 def test_events_cover_the_steps_and_leave_the_result_alone():
@@ -16,7 +23,8 @@ def test_events_cover_the_steps_and_leave_the_result_alone():
     events = []
     with_events = synthesize(problem, "proposed", progress=events.append)
     without = synthesize(problem, "proposed")
-    assert with_events.controller.size() == without.controller.size()
+    assert same_relation(with_events, without, lambda r: r.controller.relation)
+    assert same_relation(with_events, without, lambda r: r.safety_controller().relation)
     steps = [e.step for e in events]
     assert steps[-1] == "done"
     assert [s for s in STEPS if s in steps] == list(STEPS)
