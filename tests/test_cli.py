@@ -253,10 +253,8 @@ def test_success_both_methods(capsys, tmp_path):
         assert sim["reached"] == {"a1": True, "a2": True}
         assert sim["min_distance"] >= 3 and sim["obstacle_hits"] == 0 and sim["steps"] > 0
         assert r["backend"] in ("dd.cudd", "dd.autoref")
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
-        return
+    # the summary is checked above; the figures need matplotlib: a visible skip without it
+    pytest.importorskip("matplotlib", reason="the PNG figures need matplotlib")
     for m in ("proposed", "monolithic"):
         for kind in ("trajectories", "distances"):
             png = out_dir / f"{kind}-{m}.png"
