@@ -306,6 +306,17 @@ time.sleep(60)
 """
 
 
+def running(pid: int) -> bool:
+    """Whether process ``pid`` still runs: a zombie (exited, not yet reaped by whoever
+    adopted it) is gone, though ``os.kill(pid, 0)`` still finds it."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except FileNotFoundError:
+        return False
+    return stat.rpartition(")")[2].split()[0] not in ("Z", "X")  # after "pid (comm)"
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc/PID/stat")
 def test_pool_workers_end_with_a_killed_parent():
     parent = subprocess.Popen([sys.executable, "-c", ORPHAN], stdout=subprocess.PIPE,
                               text=True)
@@ -313,9 +324,7 @@ def test_pool_workers_end_with_a_killed_parent():
     parent.send_signal(signal.SIGKILL)
     parent.wait()
     for _ in range(100):  # the worker polls every 0.1 s
-        try:
-            os.kill(worker, 0)
-        except ProcessLookupError:
+        if not running(worker):
             return
         time.sleep(0.1)
     os.kill(worker, signal.SIGKILL)

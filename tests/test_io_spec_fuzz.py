@@ -515,11 +515,14 @@ def test_huge_substeps(tmp_path):
             "from mas_bdd.cli import main\n"
             f"sys.exit(main(['run', {str(path)!r}, '--quiet', '--out', "
             f"{str(tmp_path / 'out')!r}]))\n")
-    try:  # with substeps = 5 this takes about 1.3 s
+    # with substeps = 5 this takes about 1.3 s (a fresh interpreter's imports, most of
+    # it); taking the substeps would run for ever, so a bound that a loaded machine
+    # never reaches still tells the two apart
+    try:
         done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                              timeout=5)
+                              timeout=60)
     except subprocess.TimeoutExpired:
-        pytest.fail("mas-bdd run still running after 5 s")
+        pytest.fail("mas-bdd run still running after 60 s")
     assert done.returncode == 2 and "substeps" in done.stderr
 
 
