@@ -2,9 +2,10 @@
 
 Player i has a state variable of card ``states`` and an input variable of card
 ``inputs``; its relation ``T_i(s, u, s')`` gives each pair 0..3 successors (drawn with
-the probabilities ``fanout``); the joint game is sometimes cut by a random joint
-constraint table.  The explicit copy (``oracles.game_from_arrays``) comes from the same
-numpy arrays, so oracles never read a BDD.
+the probabilities ``fanout``; ``deterministic_game``: 0 or 1); the joint game is
+sometimes cut by a random joint constraint table.  The explicit copy
+(``oracles.game_from_arrays``) comes from the same numpy arrays, so oracles never read
+a BDD.
 """
 
 from __future__ import annotations
@@ -108,3 +109,13 @@ def random_game(seed: int, players: int | None = None, states: tuple[int, int] =
     pyrng.shuffle(constraints)
     game = Game(ctx, players_, constraints)
     return RandomGame(ctx, game, game_from_arrays(trans, adm), svars, shape, rng)
+
+
+def deterministic_game(seed: int, players: int | None = None) -> RandomGame:
+    """A random game whose players have at most one successor per (s, u), as the
+    integrator abstractions do: the games the fast paths of ``Game.grow`` and
+    ``Game.entering`` take (random fanouts almost never give one)."""
+    rg = random_game(seed, players, states=(3, 12), inputs=(2, 4), fanout=(0.15, 0.85),
+                     constraint=0.5)
+    assert rg.game.deterministic
+    return rg

@@ -19,7 +19,7 @@ from oracles import (
     safety_winning,
     worst_case_steps,
 )
-from random_games import RandomGame
+from random_games import RandomGame, deterministic_game
 from random_games import random_game as make_game
 
 from mas_bdd.symbolic import Context
@@ -146,6 +146,44 @@ def test_reach_avoid(seed):
     # off the target, winning states are safe
     assert all(s in safe_set for s, r in ranks.items() if r > 0)
     check_progress_reaches(rg, attr, target_set, ranks)
+
+
+# ------------------------------------------------------------------------ deterministic games
+DETERMINISTIC = 60  # random deterministic games per check
+
+
+@pytest.mark.parametrize("seed", range(DETERMINISTIC))
+def test_deterministic_grow_and_entering(seed):
+    """The deterministic fast paths against the explicit game, layer by layer of an
+    attractor: ``grow`` the states of ``care`` outside the layer with an allowed input
+    into it, ``entering`` those (state, input) pairs."""
+    rg = deterministic_game(40_000 + seed)
+    ex, game = rg.explicit, rg.game
+    target, target_set = rg.subset(rg.rng.choice([0.05, 0.15, 0.3]))
+    care, care_set = rg.subset(rg.rng.choice([0.6, 0.9, 1.0]))
+    layers = reachability(game, target).layers
+    for old, known in zip((rg.ctx.false, *layers), layers, strict=False):
+        known_set = rg.states_of(known)
+        want = {(*s, *u) for s in care_set - known_set for u in ex.allowed[s]
+                if ex.succ[(s, u)] <= known_set}
+        got = game.entering(known, known & ~old, care)
+        assert set(rg.ctx.values(got, [*game.state_vars, *game.input_vars])) == want
+        assert rg.states_of(game.grow(known, known & ~old, care)) == {w[:len(rg.shape)]
+                                                                      for w in want}
+
+
+@pytest.mark.parametrize("seed", range(DETERMINISTIC))
+def test_deterministic_reach_avoid_and_buchi(seed):
+    """Reach-avoid (ranks, progress controller) and Büchi winning regions of
+    deterministic games against the explicit solvers."""
+    rg = deterministic_game(50_000 + seed)
+    target, target_set = rg.subset(rg.rng.choice([0.05, 0.15, 0.3]))
+    safe, safe_set = rg.subset(rg.rng.choice([0.7, 0.9, 1.0]))
+    attr = reach_avoid(rg.game, target, safe)
+    ranks = check_attractor(rg, attr, target_set, safe_set)
+    check_progress_reaches(rg, attr, target_set, ranks)
+    sol = buchi(rg.game, target, safe)
+    assert rg.states_of(sol.winning) == buchi_winning(rg.explicit, target_set, safe_set)
 
 
 # ------------------------------------------------------------------------ Büchi
