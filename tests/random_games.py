@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from oracles import ExplicitGame, game_from_arrays
+from seeds import fresh
 
 from mas_bdd.symbolic import BDDNode, Context, IntVar
 from mas_bdd.synthesis import Game, Player
@@ -74,8 +75,8 @@ def random_game(seed: int, players: int | None = None, states: tuple[int, int] =
                 inputs: tuple[int, int] = (2, 3),
                 fanout: tuple[float, ...] = (0.1, 0.45, 0.3, 0.15),
                 constraint: float = 0.4) -> RandomGame:
-    pyrng = random.Random(seed)
-    rng = np.random.default_rng(seed)
+    pyrng = random.Random(fresh(seed))
+    rng = np.random.default_rng(fresh(seed))
     n = players or pyrng.choice([1, 1, 2])
     ctx = Context()
     cards = [(pyrng.randint(*states), pyrng.randint(*inputs)) for _ in range(n)]

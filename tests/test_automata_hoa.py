@@ -5,6 +5,7 @@ import random
 from dataclasses import replace
 
 import pytest
+from seeds import fresh
 
 from mas_bdd.automata import (
     AccCondition,
@@ -120,7 +121,7 @@ def test_translated_automata_round_trip(text):
     aut = translate(text)
     back = from_hoa(to_hoa(aut, name=text))
     assert_same_automaton(aut, back)
-    assert_same_language(aut, back, random.Random(text), aut.aps)
+    assert_same_language(aut, back, random.Random(fresh(text)), aut.aps)
 
 
 @pytest.mark.parametrize("text", ["GF a", "FG a | GF b", "G(a -> F b)", "GF a & GF b"])
@@ -128,11 +129,11 @@ def test_translated_liveness_automata_round_trip(text):
     aut = translate(text)
     back = from_hoa(to_hoa(aut, name=text))
     assert_same_automaton(aut, back)
-    assert_same_language(aut, back, random.Random(text), aut.aps)
+    assert_same_language(aut, back, random.Random(fresh(text)), aut.aps)
 
 
 def test_random_translated_formulas_round_trip():
-    rng = random.Random(7)
+    rng = random.Random(fresh(7))
     done = 0
     while done < 25:
         atoms = ["a", "b", "c"][: rng.randint(1, 3)]
@@ -148,7 +149,7 @@ def test_random_translated_formulas_round_trip():
 
 @pytest.mark.parametrize("acceptance", ACCEPTANCES, ids=str)
 def test_random_automata_round_trip(acceptance):
-    rng = random.Random(str(acceptance))
+    rng = random.Random(fresh(str(acceptance)))
     for _ in range(6):
         aut = random_automaton(rng, acceptance, complete=rng.random() < 0.5)
         text = to_hoa(aut)
@@ -740,7 +741,7 @@ def tgba_lasso(edges, acceptance, prefix, loop):
 
 @pytest.mark.parametrize("seed", range(6))
 def test_random_transition_based_automata_against_an_oracle(seed):
-    rng = random.Random(seed)
+    rng = random.Random(fresh(seed))
     aps = ("a", "b")
     for _ in range(5):
         acc = rng.choice([a for a in ACCEPTANCES if a.num_sets])

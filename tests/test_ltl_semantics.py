@@ -3,6 +3,7 @@
 import random
 
 import pytest
+from seeds import fresh
 
 from mas_bdd.ltl import (
     Op,
@@ -98,7 +99,7 @@ def is_nnf(f):
 
 
 def test_nnf_and_simplify_preserve_semantics_on_random_lassos():
-    rng = random.Random(11)
+    rng = random.Random(fresh(11))
     atoms = ["a", "b", "c"]
     for _ in range(1500):
         f = random_formula(rng, rng.randint(1, 14), atoms)
@@ -114,7 +115,7 @@ def test_nnf_and_simplify_preserve_semantics_on_random_lassos():
 
 
 def test_nnf_keeping_xor_is_linear_dual_and_equivalent():
-    rng = random.Random(12)
+    rng = random.Random(fresh(12))
     atoms = ["a", "b", "c"]
     for _ in range(1000):
         f = random_formula(rng, rng.randint(1, 14), atoms)
@@ -253,7 +254,7 @@ def test_syntactic_classes(text, safe, cosafe, combination):
 
 
 def test_random_formula_sizes_and_operators():
-    rng = random.Random(5)
+    rng = random.Random(fresh(5))
     for size in range(1, 15):
         f = random_formula(rng, size, ["p", "q"])
         assert f.size() == size and f.atoms() <= {"p", "q"}

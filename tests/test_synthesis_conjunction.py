@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 from oracles import conjunction_winning, odd_cycle
 from random_games import RandomGame, random_game
+from seeds import fresh
 
 from mas_bdd.synthesis import (
     Conjunct,
@@ -51,7 +52,7 @@ def test_close_gaps_examples():
 
 @pytest.mark.parametrize("seed", range(50))
 def test_close_gaps_keeps_every_recurring_set(seed):
-    rng = random.Random(seed)
+    rng = random.Random(fresh(seed))
     colours = [rng.randint(0, 7) for _ in range(rng.randint(1, 8))]
     closed = close_gaps(colours)
     assert len(set(closed)) <= len(set(colours))
@@ -118,7 +119,7 @@ def small_game(seed: int) -> RandomGame:
     """A random game whose adversary has few enough memoryless strategies."""
     for attempt in range(100):
         s = seed * 100 + attempt
-        players = random.Random(s).choice([1, 1, 2])
+        players = random.Random(fresh(s)).choice([1, 1, 2])
         rg = random_game(s, players, states=(3, 7) if players == 1 else (2, 3),
                          inputs=(2, 3), fanout=(0.02, 0.68, 0.3))
         ex = rg.explicit
@@ -167,7 +168,7 @@ def check_controller(rg: RandomGame, sol, colourings: list[dict[State, int]],
 @pytest.mark.parametrize("seed", range(GAMES))
 def test_conjunction_random(seed, mix):
     rg = small_game(seed + 10_000 * sorted(MIXES).index(mix))
-    rng = random.Random(seed)
+    rng = random.Random(fresh(seed))
     graph = game_graph(rg)
     tasks = MIXES[mix](rng)
     made = [random_conjunct(rg, t, f"c{k}", graph) for k, t in enumerate(tasks)]

@@ -9,6 +9,7 @@ against the general parity construction they bypass (same verdict on every lasso
 import random
 
 import pytest
+from seeds import fresh
 
 from mas_bdd.ltl import OPERATORS, Op, holds_on_lasso, parse, random_formula
 from mas_bdd.translate import translate
@@ -88,7 +89,7 @@ def random_node(rng, depth):
 
 @pytest.mark.parametrize("seed", range(4))
 def test_bounded_operators_against_their_definition(seed):
-    rng = random.Random(seed)
+    rng = random.Random(fresh(seed))
     for _ in range(30):
         node = random_node(rng, 2)
         aut = translate(text(node))
@@ -130,7 +131,7 @@ def family(n, outer, junction, rng=None):
 @pytest.mark.parametrize("outer", ["GF", "FG"])
 @pytest.mark.parametrize("junction", ["&", "|"])
 def test_recurrence_families_against_semantics_and_the_parity_construction(outer, junction):
-    rng = random.Random(f"{outer}{junction}")
+    rng = random.Random(fresh(f"{outer}{junction}"))
     cases = [family(n, outer, junction) for n in range(1, 5)]
     cases += [family(rng.randint(1, 3), outer, junction, rng) for _ in range(12)]
     for t in cases:

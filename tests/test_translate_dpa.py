@@ -3,6 +3,7 @@
 import random
 
 import pytest
+from seeds import fresh
 
 from mas_bdd.automata import AcceptanceKind
 from mas_bdd.ltl import Op, holds_on_lasso, neg, parse, random_formula
@@ -52,7 +53,7 @@ def check_against_semantics(f, rng, atoms, lassos):
 @pytest.mark.parametrize("seed", range(6))
 def test_random_formulas_and_negations(seed):
     """6 x 45 formulas x 2 (with negation) x 10 lassos = 5,400 (formula, lasso) pairs."""
-    rng = random.Random(1000 + seed)
+    rng = random.Random(fresh(1000 + seed))
     for _ in range(45):
         atoms = ATOMS[: rng.randint(3, 4)]
         f = random_formula(rng, rng.randint(1, 15), atoms)
@@ -61,7 +62,7 @@ def test_random_formulas_and_negations(seed):
 
 
 def test_small_sweep_of_size_15_formulas():
-    rng = random.Random(77)
+    rng = random.Random(fresh(77))
     for _ in range(15):
         f = random_formula(rng, 15, ATOMS)
         check_against_semantics(f, rng, ATOMS, lassos=8)
@@ -76,7 +77,7 @@ def test_small_sweep_of_size_15_formulas():
 ])
 def test_typical_formulas(text):
     f = parse(text)
-    rng = random.Random(text)
+    rng = random.Random(fresh(text))
     for g in (f, neg(f)):
         check_against_semantics(g, rng, ATOMS, lassos=60)
 
@@ -105,7 +106,7 @@ def test_state_counts_and_acceptance(text, bound, kinds):
 @pytest.mark.parametrize("op", ["&", "|"])
 def test_products_of_random_operands(op):
     """Conjunctions and disjunctions of random operands (the `dpa_product` path)."""
-    rng = random.Random(ord(op))
+    rng = random.Random(fresh(ord(op)))
     for _ in range(25):
         parts = [random_formula(rng, rng.randint(3, 7), ATOMS) for _ in range(rng.randint(2, 3))]
         f = parse(f" {op} ".join(f"({p})" for p in parts))
@@ -148,7 +149,7 @@ def test_reduce_colours_keeps_cycle_parities():
 
 
 def test_operators_all_covered():
-    rng = random.Random(5)
+    rng = random.Random(fresh(5))
     for op in (Op.X, Op.F, Op.G, Op.U, Op.R, Op.W, Op.M):
         ops = {op, Op.AND, Op.OR, Op.NOT}
         for _ in range(5):

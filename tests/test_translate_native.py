@@ -4,6 +4,7 @@ import random
 from dataclasses import replace
 
 import pytest
+from seeds import fresh
 
 from mas_bdd.automata import AcceptanceKind
 from mas_bdd.ltl import (
@@ -73,7 +74,7 @@ def check_against_semantics(f, rng, atoms, lassos):
 
 @pytest.mark.parametrize("seed", range(8))
 def test_filtered_random_formulas_and_negations(seed):
-    rng = random.Random(seed)
+    rng = random.Random(fresh(seed))
     for _ in range(25):
         atoms = ["a", "b", "c", "d"][: rng.randint(2, 4)]
         f = filtered_formula(rng, atoms)
@@ -83,7 +84,7 @@ def test_filtered_random_formulas_and_negations(seed):
 
 @pytest.mark.parametrize("seed", range(4))
 def test_grammar_random_formulas_and_negations(seed):
-    rng = random.Random(100 + seed)
+    rng = random.Random(fresh(100 + seed))
     for _ in range(25):
         atoms = ["p", "q", "r"][: rng.randint(2, 3)]
         f = grammar_formula(rng, atoms)
@@ -113,7 +114,7 @@ EXAMPLES = [
 def test_examples_against_semantics(text):
     f = parse(text)
     atoms = sorted(f.atoms()) or ["a"]
-    rng = random.Random(text)
+    rng = random.Random(fresh(text))
     check_against_semantics(f, rng, atoms, lassos=60)
     check_against_semantics(neg(f), rng, atoms, lassos=60)
 
@@ -164,7 +165,7 @@ def test_formulas_outside_the_fragment_go_to_the_parity_construction(text):
     assert aut.is_deterministic() and aut.is_complete()
     assert aut.acceptance.kind is not AcceptanceKind.ALL or aut.num_states == 1
     f = parse(text)
-    rng = random.Random(text)
+    rng = random.Random(fresh(text))
     def word(lo: int) -> list[frozenset[str]]:
         return [frozenset(x for x in "ab" if rng.random() < 0.5)
                 for _ in range(rng.randint(lo, 3))]
@@ -212,7 +213,7 @@ def test_text_input_is_parsed():
 def test_examples_are_minimal(text):
     """Any two states are told apart by some lasso run from each of them."""
     aut = translate(text)
-    rng = random.Random(text)
+    rng = random.Random(fresh(text))
     lassos = [random_lasso(rng, aut.aps) for _ in range(1500)]
     verdicts = {
         tuple(replace(aut, initial=q).accepts_lasso(p, loop) for p, loop in lassos)

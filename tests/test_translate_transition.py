@@ -5,6 +5,7 @@ import random
 
 import networkx as nx
 import pytest
+from seeds import fresh
 
 from mas_bdd.automata import for_games, from_hoa, from_json, to_hoa, to_json
 from mas_bdd.ltl import holds_on_lasso, neg, parse, random_formula
@@ -22,7 +23,7 @@ def random_lasso(rng, atoms):
 
 @pytest.mark.parametrize("seed", range(4))
 def test_both_forms_against_semantics(seed):
-    rng = random.Random(seed)
+    rng = random.Random(fresh(seed))
     for _ in range(12):
         f = random_formula(rng, rng.randint(4, 13), ATOMS)
         for g in (f, neg(f)):
@@ -52,7 +53,7 @@ def test_transition_based_sizes(text, edges, states):
 
 
 def test_round_trips_and_games_keep_the_language():
-    rng = random.Random(7)
+    rng = random.Random(fresh(7))
     for text in ["GF a & FG b", "G(a -> F b) & GF c", "(a U b) R GF c", "GF a | X b"]:
         tb = translate(text, transition_based=True)
         hoa = to_hoa(tb)
@@ -116,7 +117,7 @@ def test_the_exact_comparison_tells_languages_apart():
 def test_transition_based_reductions_keep_the_language_exactly(seed):
     # the state-based automaton is the previous construction; the transition-based one
     # went through the new reductions (edge colours, alignment, products on edges)
-    rng = random.Random(100 + seed)
+    rng = random.Random(fresh(100 + seed))
     for _ in range(15):
         f = random_formula(rng, rng.randint(4, 13), ATOMS)
         for g in (f, neg(f)):
