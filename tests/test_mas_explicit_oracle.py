@@ -1,9 +1,11 @@
 """Both methods of :func:`mas_bdd.mas.synthesize` end to end against an explicit solver.
 
-Tiny 2-agent problems (a few cells per agent, η = 1, the paper's single integrator
+Tiny 2-agent problems (a few cells per agent, η = 1 or, in two variants, each agent its
+own widths such as (1, 0.5) against (0.5, 0.5); the paper's single integrator
 ``x+ = x + u`` with whole-cell inputs, so the abstraction is deterministic: the
 successor of a cell under ``u`` is the cell of its centre + u, and ``u`` is admissible
-iff that centre is on the grid), tasks ``F t_i & G !obs``, one pairwise barrier.
+iff that centre is on the grid), tasks ``F t_i & G !obs``, one pairwise barrier whose
+margin takes η_max from both agents' grids.
 
 The oracle below rebuilds everything from the variant's own numbers, with numpy arrays
 over the *joint* state space (fine at this size, the whole point of the library is not to
