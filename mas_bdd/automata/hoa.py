@@ -549,9 +549,10 @@ def _label_lie(reader: _Reader, h: _Header, states: dict[int, _State],
         return states[q].token if q in states else h.first
 
     if "deterministic" in h.properties:
-        if len({t.value for t in h.starts}) > 1:
-            return h.starts[1], ("a second initial state, but "
-                                 + _declared(reader, h, "deterministic"))
+        second = next((t for t in h.starts if t.value != h.starts[0].value), None)
+        if second is not None:
+            return second, "a second initial state, but " + _declared(reader, h,
+                                                                       "deterministic")
         for q, out in enumerate(edges):
             seen = bdd.false
             for label, _, _ in out:
