@@ -902,6 +902,10 @@ def test_declared_properties_that_hold_are_read(prop):
 def test_second_initial_state_is_not_deterministic():
     e = error_of(declaring("deterministic", "Start: 0", "Start: 0\nStart: 1"))
     assert "a second initial state" in e.message and (e.line, e.column) == (4, 8), str(e)
+    # a repeated Start: 0 is one initial state: the error points at Start: 1
+    e = error_of(declaring("deterministic", "Start: 0", "Start: 0\nStart: 0\nStart: 1"))
+    assert "a second initial state" in e.message and (e.line, e.column) == (5, 8), str(e)
+    assert from_hoa(declaring("deterministic", "Start: 0", "Start: 0\nStart: 0")).initial == 0
 
 
 def test_colored_is_written_only_when_every_state_has_one_mark():
