@@ -236,10 +236,13 @@ def test_appearance_record_moves_satisfied_pairs_back():
 def test_too_many_streett_pairs_are_refused_naming_a_parity_task():
     rg = small_game(1)
     graph = game_graph(rg)
-    # parity tasks of colours 0..3: up to two pairs each
-    conj = [random_conjunct(rg, TaskClass.PARITY, f"p{k}", graph)[0] for k in range(6)]
-    asking = [g for c in conj for _, g in c.streett_pairs() if g != rg.ctx.false]
-    assert len(asking) > RECORD_LIMIT
+    # parity tasks of colours 0..3 (up to two pairs each) until they ask for too many
+    conj, asking = [], 0
+    while asking <= RECORD_LIMIT:
+        assert len(conj) < 50, "random parity tasks that hardly ask for pairs"
+        c = random_conjunct(rg, TaskClass.PARITY, f"p{len(conj)}", graph)[0]
+        conj.append(c)
+        asking += sum(g != rg.ctx.false for _, g in c.streett_pairs())
     with pytest.raises(UnsupportedConjunction, match="Streett pairs") as info:
         solve_conjunction(rg.game, conj)
     assert info.value.name == "p0"
