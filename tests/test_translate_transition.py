@@ -124,6 +124,19 @@ def test_transition_based_reductions_keep_the_language_exactly(seed):
             assert not differ(translate(g), translate(g, transition_based=True)), str(g)
 
 
+def test_marks_on_edges_never_cost_states():
+    """Where the parity construction's edge colours leave more states than its state
+    colours (3 against 2 here, found with --random-seed), the state-based automaton is
+    given with each state's marks on its edges: the same states, the same language."""
+    g = parse("G(X G(b & c) U !b)")
+    sb, tb = translate(g), translate(g, transition_based=True)
+    assert tb.transition_based and tb.num_states <= sb.num_states
+    assert not differ(sb, tb)
+    edged = sb.edge_based()
+    assert edged.transition_based and edged.num_states == sb.num_states
+    assert not differ(sb, edged) and edged.edge_based() is edged
+
+
 def test_state_marks_and_edge_marks_do_not_mix():
     tb = translate("GF a", transition_based=True)
     with pytest.raises(ValueError, match="acceptance is on edges"):

@@ -139,6 +139,17 @@ class Automaton:
         return Automaton(self.aps, self.bdd, len(nodes), 0, edges, self.acceptance,
                          [m for _, m in nodes], names)
 
+    def edge_based(self) -> Automaton:
+        """The same states and language with marks on edges: each edge carries its
+        source's marks (the states a run visits infinitely often are the sources of the
+        edges it takes infinitely often). The automaton itself when already
+        transition-based."""
+        if self.edge_marks is not None:
+            return self
+        edge_marks = [[self.marks[q]] * len(out) for q, out in enumerate(self.edges)]
+        return Automaton(self.aps, self.bdd, self.num_states, self.initial, self.edges,
+                         self.acceptance, None, self.state_names, edge_marks)
+
     def _valuation(self, letter: Letter) -> dict[str, bool]:
         if isinstance(letter, Mapping):
             missing = [p for p in self.aps if p not in letter]

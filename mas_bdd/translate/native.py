@@ -47,8 +47,9 @@ def translate_native(f: Formula, transition_based: bool = False) -> Automaton:
     """A deterministic complete automaton for f: a weak Büchi automaton by progression
     inside the safety/co-safety fragment, the round robin of `recurrence` for conjunctions
     and disjunctions of GF or FG, else the parity construction of `dpa`. With
-    `transition_based` the marks are on edges (fewer states for the last two; a weak
-    automaton keeps its states and marks each edge like its source).
+    `transition_based` the marks are on edges (fewer states for the last two, never
+    more: the parity construction falls back to its state-based automaton with each
+    state's marks on its edges, and so does a weak automaton).
 
     Chains of `&` and `|` are first regrouped (`balance`), and the interpreter's recursion
     limit is raised for the call as far as the formula's height needs (bounded operators
@@ -81,7 +82,12 @@ def _translate(f: Formula, transition_based: bool) -> Automaton:
     if direct is not None:
         return direct
     if not is_safety_cosafety_combination(g):
-        return translate_dpa(f, transition_based=transition_based)
+        state_based = translate_dpa(f)
+        if not transition_based:
+            return state_based
+        # marks on edges merge states mostly, not always: never more than on states
+        edged = translate_dpa(f, transition_based=True)
+        return edged if edged.num_states <= state_based.num_states else state_based.edge_based()
     labels = new_manager(aps)
     structure = explore(g, aps, labels)
     structure = minimize(structure, weak_flags(structure, g, labels))
@@ -93,7 +99,5 @@ def _translate(f: Formula, transition_based: bool) -> Automaton:
         acceptance, marks = Acceptance.buchi(), [frozenset({0} if a else ()) for a in flags]
     edges = [[(label, dst) for dst, label in sorted(out.items())] for out in structure.edges]
     names = [str(name) for name in structure.names]
-    if transition_based:  # a cycle stays in one SCC, whose states all have its marks
-        edge_marks = [[marks[q]] * len(out) for q, out in enumerate(edges)]
-        return Automaton(aps, labels, n, 0, edges, acceptance, None, names, edge_marks)
-    return Automaton(aps, labels, n, 0, edges, acceptance, marks, names)
+    automaton = Automaton(aps, labels, n, 0, edges, acceptance, marks, names)
+    return automaton.edge_based() if transition_based else automaton
