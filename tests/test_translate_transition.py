@@ -5,6 +5,7 @@ import random
 
 import networkx as nx
 import pytest
+from seeds import fresh
 
 from mas_bdd.automata import for_games, from_hoa, from_json, to_hoa, to_json
 from mas_bdd.ltl import holds_on_lasso, neg, parse, random_formula
@@ -22,7 +23,7 @@ def random_lasso(rng, atoms):
 
 @pytest.mark.parametrize("seed", range(4))
 def test_both_forms_against_semantics(seed):
-    rng = random.Random(seed)
+    rng = random.Random(fresh(seed))
     for _ in range(12):
         f = random_formula(rng, rng.randint(4, 13), ATOMS)
         for g in (f, neg(f)):
@@ -52,7 +53,7 @@ def test_transition_based_sizes(text, edges, states):
 
 
 def test_round_trips_and_games_keep_the_language():
-    rng = random.Random(7)
+    rng = random.Random(fresh(7))
     for text in ["GF a & FG b", "G(a -> F b) & GF c", "(a U b) R GF c", "GF a | X b"]:
         tb = translate(text, transition_based=True)
         hoa = to_hoa(tb)
@@ -116,11 +117,24 @@ def test_the_exact_comparison_tells_languages_apart():
 def test_transition_based_reductions_keep_the_language_exactly(seed):
     # the state-based automaton is the previous construction; the transition-based one
     # went through the new reductions (edge colours, alignment, products on edges)
-    rng = random.Random(100 + seed)
+    rng = random.Random(fresh(100 + seed))
     for _ in range(15):
         f = random_formula(rng, rng.randint(4, 13), ATOMS)
         for g in (f, neg(f)):
             assert not differ(translate(g), translate(g, transition_based=True)), str(g)
+
+
+def test_marks_on_edges_never_cost_states():
+    """Where the parity construction's edge colours leave more states than its state
+    colours (3 against 2 here, found with --random-seed), the state-based automaton is
+    given with each state's marks on its edges: the same states, the same language."""
+    g = parse("G(X G(b & c) U !b)")
+    sb, tb = translate(g), translate(g, transition_based=True)
+    assert tb.transition_based and tb.num_states <= sb.num_states
+    assert not differ(sb, tb)
+    edged = sb.edge_based()
+    assert edged.transition_based and edged.num_states == sb.num_states
+    assert not differ(sb, edged) and edged.edge_based() is edged
 
 
 def test_state_marks_and_edge_marks_do_not_mix():
