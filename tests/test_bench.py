@@ -276,6 +276,9 @@ def test_agents_handled_within_the_caps():
     assert handled(medians(runs)) == {("ring-swap", "proposed"): 2,
                                       ("ring-swap", "monolithic"): 3,
                                       ("other", "proposed"): None}
+    assert handled(medians(runs), ("ok",)) == {("ring-swap", "proposed"): 2,
+                                               ("ring-swap", "monolithic"): 2,
+                                               ("other", "proposed"): None}
 
 
 def test_plots_of_gamma_and_agents(tmp_path):

@@ -73,15 +73,17 @@ def _cells(row: dict[str, Any]) -> list[str]:
             yes[row["all_reached"]], yes[row["verified"]], _num(row["time_verify"], ".3f")]
 
 
-def handled(rows: list[dict[str, Any]]) -> dict[tuple[str, str], int | None]:
-    """Per family and method, the most agents whose runs all finished (ok or
-    unrealisable) within the caps, for families swept over several agent counts."""
+def handled(rows: list[dict[str, Any]], statuses: tuple[str, ...] = FINISHED
+            ) -> dict[tuple[str, str], int | None]:
+    """Per family and method, the most agents whose runs all ended with one of
+    ``statuses`` (by default: finished within the caps, ok or unrealisable), for families
+    swept over several agent counts."""
     seen: dict[tuple[str, str], set[int]] = {}
     done: dict[tuple[str, str], int] = {}
     for r in rows:
         key = (r["source"], label(r))
         seen.setdefault(key, set()).add(r["agents"])
-        if r["status"] in FINISHED:
+        if r["status"] in statuses:
             done[key] = max(done.get(key, 0), r["agents"])
     return {key: done.get(key) for key, counts in seen.items() if len(counts) > 1}
 
@@ -115,11 +117,15 @@ def markdown(data: dict[str, Any], title: str) -> str:
         "| " + " | ".join(HEAD) + " |", "|" + "---|" * len(HEAD),
     ]
     lines += ["| " + " | ".join(_cells(row)) + " |" for row in data["medians"]]
-    reach = handled(data["medians"])
+    reach, solved = handled(data["medians"]), handled(data["medians"], ("ok",))
     if reach:
-        lines += ["", "Most agents finished within the caps (every run ok or unrealisable): "
-                  + "; ".join(f"{source}, {method}: {'none' if n is None else n}"
-                              for (source, method), n in reach.items()) + "."]
+        def most(n: int | None) -> str:
+            return "none" if n is None else str(n)
+
+        lines += ["", "Most agents solved (every run ok), and in brackets finished within "
+                  "the caps (ok or unrealisable): "
+                  + "; ".join(f"{key[0]}, {key[1]}: {most(solved[key])} ({most(n)})"
+                              for key, n in reach.items()) + "."]
     lines += ["", "Machine: " + ", ".join([
         f"nproc {mach['nproc']}", f"CPU {mach['cpu'] or 'unknown'}", f"Python {mach['python']}",
         f"BDD backend {mach['dd_backend']} (dd {mach['dd']})",
