@@ -167,8 +167,10 @@ def _report(rows: list[dict], out: Path, written: list[Path]) -> None:
     for r in rows:
         if r.get("sequential"):
             o = r["sequential"]
-            print(f"sequential ({o['condition']}): planned in the order {', '.join(o['order'])}"
-                  f" ({len(o['orders_tried'])} order(s) tried)")
+            order, tried = ", ".join(o["order"]), len(o["orders_tried"])
+            print(f"sequential ({o['condition']}): "
+                  + (f"planned in the order {order} ({tried} order(s) tried)"
+                     if r["realizable"] else f"no plan in {tried} order(s), the last {order}"))
         if r["simulation"]:
             s = r["simulation"]
             print(_sim_line(r["method"], s["reached"], s["obstacle_hits"], s["visits"]))

@@ -200,6 +200,18 @@ def test_a_blocked_priority_order_is_revised(tmp_path):
     check_closed_loop(r, keep=True)
 
 
+def test_the_run_line_says_whether_an_order_planned(tmp_path, capsys):
+    from mas_bdd.cli import main
+
+    _with_priority(tmp_path, ("a3", "a1", "a2"))
+    argv = ["run", str(tmp_path / "p.toml"), "--method", "sequential", "--quiet", "--out"]
+    assert main([*argv, str(tmp_path / "stuck"), "--tries", "0"]) == 1
+    assert "sequential (keep): no plan in 1 order(s), the last a3, a1, a2" in (
+        capsys.readouterr().out)
+    assert main([*argv, str(tmp_path / "ok")]) == 0
+    assert "sequential (keep): planned in the order " in capsys.readouterr().out
+
+
 def test_lost_task_is_named(tmp_path):
     spec = tmp_path / "lost.toml"
     text = (SPECS / "paper-2-agents.toml").read_text()
