@@ -47,7 +47,8 @@ from .acceptance import Acceptance
 from .automaton import Automaton
 from .bdd import new_manager
 from .condition import AccCondition, UnsupportedCondition, classify
-from .hoa_lex import HOAError, Kind, Token, fail, position, tokenize
+from .hoa_lex import HOAError, Kind, Token, fail, tokenize
+from .hoa_properties import check_marks, label_lie
 
 __all__ = [
     "HOAError",
@@ -480,11 +481,11 @@ def _build(reader: _Reader, h: _Header, states: dict[int, _State]) -> Automaton:
             assert expr is not None
             plan[q].append((expr, e.dst, edge_marks))
 
-    _check_marks(reader, h, states, n)
+    check_marks(reader, h, states, n)
     labels.start(h)
     edges = [[(labels.implicit(x) if isinstance(x, int) else labels.bdd_of(x), dst, m)
               for x, dst, m in out] for out in plan]
-    lie = _label_lie(reader, h, states, edges, labels.bdd)
+    lie = label_lie(reader, h, states, edges, labels.bdd)
     if lie is not None:
         edges = labels = None  # the error must hold no BDD nodes (see _Labels)
         reader.fail(*lie)
@@ -505,70 +506,6 @@ def _build(reader: _Reader, h: _Header, states: dict[int, _State]) -> Automaton:
         acceptance=acceptance, marks=marks,
         state_names=[name or "" for name in names] if named else None,
     )
-
-
-def _declared(reader: _Reader, h: _Header, prop: str) -> str:
-    """How an error names a declared property: ``properties: prop`` and its line."""
-    line, _ = position(reader.text, h.properties[prop].pos)
-    return f"`properties:` declares `{prop}` (line {line})"
-
-
-def _check_marks(reader: _Reader, h: _Header, states: dict[int, _State], n: int) -> None:
-    """Refuse ``state-acc`` with marks on an edge, and ``colored`` where a state (state
-    marks only) or an edge (with edge marks) is not in exactly one acceptance set; HOA's
-    set numbers, before any renumbering."""
-    edge_marked = [e for s in states.values() for e in s.edges if e.marks]
-    if "state-acc" in h.properties and edge_marked:
-        reader.fail(edge_marked[0].token, "this edge carries acceptance marks, but "
-                    + _declared(reader, h, "state-acc"))
-    if "colored" not in h.properties:
-        return
-    if not any(e.marks is not None for s in states.values() for e in s.edges):
-        for q in range(n):
-            s = states.get(q)
-            count = 0 if s is None else len({t.value for t in s.marks})
-            if count != 1:
-                reader.fail(h.first if s is None else s.token, f"state {q} is in {count} "
-                            "acceptance sets, but " + _declared(reader, h, "colored"))
-        return
-    for q, s in states.items():
-        for e in s.edges:
-            count = len({t.value for t in s.marks | (e.marks or frozenset())})
-            if count != 1:
-                reader.fail(e.token, f"this edge of state {q} is in {count} acceptance "
-                            "sets, but " + _declared(reader, h, "colored"))
-
-
-def _label_lie(reader: _Reader, h: _Header, states: dict[int, _State],
-               edges: list[list[tuple[Any, int, frozenset[int]]]],
-               bdd: Any) -> tuple[Token, str] | None:
-    """Where the labels contradict a declared ``complete`` (a state missing a letter) or
-    ``deterministic`` (two initial states, or two edges of a state sharing a letter): the
-    token to point at and the message, holding no BDD node."""
-    def at(q: int) -> Token:
-        return states[q].token if q in states else h.first
-
-    if "deterministic" in h.properties:
-        second = next((t for t in h.starts if t.value != h.starts[0].value), None)
-        if second is not None:
-            return second, "a second initial state, but " + _declared(reader, h,
-                                                                       "deterministic")
-        for q, out in enumerate(edges):
-            seen = bdd.false
-            for label, _, _ in out:
-                if seen & label != bdd.false:
-                    return at(q), (f"two edges of state {q} share a letter, but "
-                                   + _declared(reader, h, "deterministic"))
-                seen |= label
-    if "complete" in h.properties:
-        for q, out in enumerate(edges):
-            union = bdd.false
-            for label, _, _ in out:
-                union |= label
-            if union != bdd.true:
-                return at(q), (f"state {q} has no edge for some letter, but "
-                               + _declared(reader, h, "complete"))
-    return None
 
 
 def _split(h: _Header, bdd: Any, acceptance: Acceptance,
