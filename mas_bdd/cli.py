@@ -135,21 +135,22 @@ def _check_animate(args: argparse.Namespace) -> None:
 
 
 def _outputs(problem: Problem, sim: Simulation, avoided: dict[str, set[str]], out: Path,
-             suffix: str, animate: bool) -> list[Path]:
+             suffix: str, args: argparse.Namespace) -> list[Path]:
     """The files of one simulation: trajectories.csv and, with matplotlib, the
-    trajectory and distance plots and (``animate``) the GIF; their paths."""
+    trajectory and distance plots (unless ``--no-plots``) and the GIF (``--animate``);
+    their paths."""
     from mas_bdd.sim import plots
     from mas_bdd.sim.trajectories import write_trajectories
 
     written = [out / f"trajectories{suffix}.csv"]
     write_trajectories(problem, sim, written[0])
-    if plots.available():
+    if not args.no_plots and plots.available():
         written.append(out / f"trajectories{suffix}.png")
         plots.plot_trajectories(problem, sim, written[-1], avoided)
         if problem.barriers:
             written.append(out / f"distances{suffix}.png")
             plots.plot_distances(problem, sim, written[-1])
-    if animate:
+    if args.animate:
         from mas_bdd.sim.animation import animate as write_gif
 
         written.append(out / f"trajectories{suffix}.gif")
@@ -231,7 +232,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                       f"empty at step '{result.failed_step}': {result.message}{_hint(problem)}", 1)
             else:
                 suffix = "" if len(methods) == 1 else f"-{method.value}"
-                written += _outputs(problem, sim, result.avoided, out, suffix, args.animate)
+                written += _outputs(problem, sim, result.avoided, out, suffix, args)
             del result, sim
         _report(rows, out, written)
     except OSError as e:
@@ -274,7 +275,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     row = simulation_summary(problem, loaded.method, loaded.refined, sim,
                              args.spec, args.controller)
     try:
-        written = _outputs(problem, sim, loaded.avoided, out, "", args.animate)
+        written = _outputs(problem, sim, loaded.avoided, out, "", args)
         _report([row], out, written)
     except OSError as e:
         return _fail(f"--out {out}: cannot write {e.filename or out}: {e.strerror or e}", 2)
@@ -489,6 +490,9 @@ def _simulation_options(p: argparse.ArgumentParser) -> None:
                    help="output folder (default results/<name>/): summary.json, "
                    "trajectories.csv and, with matplotlib, trajectories.png and "
                    "distances.png")
+    p.add_argument("--no-plots", action="store_true",
+                   help="write no PNG figures (matplotlib's import and drawing are most "
+                   "of a small run's time)")
     p.add_argument("--animate", action="store_true",
                    help="also write trajectories.gif, the closed loop as it moves "
                    "(matplotlib and Pillow)")

@@ -269,6 +269,16 @@ def test_a_quiet_run_loads_neither_dask_nor_tqdm(tmp_path):
     assert "dd" in loaded  # it did synthesise
 
 
+def test_a_run_without_plots_loads_neither_matplotlib_nor_networkx(tmp_path):
+    code = (f"from mas_bdd.cli import main\n"
+            f"assert main(['run', {str(PATROL)!r}, '--quiet', '--no-plots', "
+            f"'--out', {str(tmp_path)!r}]) == 0")
+    assert loaded_after(code) == ["dd", "lark", "numpy"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["summary.json", "trajectories.csv"]
+    code = "import mas_bdd.automata, networkx\nassert networkx.MultiDiGraph"  # dd hid it
+    assert "networkx" in loaded_after(code)  # and released it
+
+
 def test_an_environment_without_matplotlib_still_runs(tmp_path):
     code = textwrap.dedent(f"""\
         import importlib.util, sys

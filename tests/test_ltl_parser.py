@@ -384,3 +384,24 @@ def test_printed_words_are_read_by_spots_documented_rule_as_meant(f):
         else:  # an operator or constant word is never glued to another word
             assert kind[1] in _SPOT_KEYWORDS | {"true", "false"}, (text, word)
     assert atoms == _atoms_in_print_order(f), text
+
+
+def test_the_parser_tables_are_cached_and_a_damaged_cache_is_rebuilt(monkeypatch, tmp_path):
+    from mas_bdd.ltl import lalr
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    text = "G (a -> F[1..2] b) & (c U d)"
+    try:
+        lalr._parser.cache_clear()
+        first = parse(text)
+        (saved,) = (tmp_path / "mas_bdd").iterdir()
+        saved.write_bytes(b"not a pickle")
+        lalr._parser.cache_clear()
+        assert parse(text) == first  # rebuilt, and saved again
+        assert saved.stat().st_size > 1000
+        lalr._parser.cache_clear()
+        assert parse(text) == first  # loaded from the cache
+        with pytest.raises(LTLSyntaxError, match="nested more than"):
+            parse("(" * 200 + "a" + ")" * 200)
+    finally:
+        lalr._parser.cache_clear()

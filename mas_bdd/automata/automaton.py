@@ -6,9 +6,8 @@ from collections.abc import Mapping, Sequence, Set
 from dataclasses import dataclass
 from typing import Any
 
-import networkx as nx
-
 from .acceptance import Acceptance, AcceptanceKind
+from .digraph import reachable, sccs
 
 __all__ = ["Automaton", "Letter"]
 
@@ -238,18 +237,17 @@ class Automaton:
             )
         return found[0] if found else (None, frozenset())
 
+    def successor_lists(self) -> list[list[int]]:
+        """Per state, the targets of its edges whose label is satisfiable."""
+        false = self.bdd.false
+        return [[dst for label, dst in out if label != false] for out in self.edges]
+
     def is_weak(self) -> bool:
         """All states of each strongly connected component carry the same marks (of the
         state-based form)."""
         if self.edge_marks is not None:
             return self.state_based().is_weak()
-        graph = nx.DiGraph()
-        graph.add_nodes_from(range(self.num_states))
-        graph.add_edges_from((q, dst) for q, out in enumerate(self.edges) for _, dst in out)
-        return all(
-            len({self.marks[q] for q in scc}) == 1
-            for scc in nx.strongly_connected_components(graph)
-        )
+        return all(len({self.marks[q] for q in scc}) == 1 for scc in sccs(self.successor_lists()))
 
     def min_even_colours(self) -> list[int]:
         """A colour per state such that a run accepts iff the least colour it sees
@@ -292,12 +290,9 @@ class Automaton:
         for it needs one attractor to a safety trap instead of nested fixpoints.
         """
         accepting = self.accepting_states()
-        graph = nx.DiGraph()
-        graph.add_nodes_from(range(self.num_states))
-        graph.add_edges_from((q, dst) for q, out in enumerate(self.edges) for _, dst in out)
-        left = {dst for q in accepting for dst in graph.successors(q) if dst not in accepting}
-        after = set(left).union(*(nx.descendants(graph, q) for q in left))
-        return not (after & accepting)
+        succ = self.successor_lists()
+        left = {dst for q in accepting for dst in succ[q] if dst not in accepting}
+        return not (reachable(succ, left) & accepting)
 
     def accepting_states(self) -> frozenset[int]:
         """States in set 0 for Büchi; all states for ALL, none for NONE."""

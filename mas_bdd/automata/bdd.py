@@ -5,16 +5,13 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import Any
 
-try:
-    import dd.cudd as _backend
+from mas_bdd._dd import autoref, cudd
 
-    # Automata are small: a 16 MiB estimate makes a manager ~50x faster to create than
-    # CUDD's default (it is a sizing hint, not a limit).
-    _OPTIONS: dict[str, int] = {"memory_estimate": 2**24, "initial_cache_size": 2**12}
-except ImportError:  # CUDD's compiled extension is missing on this platform
-    import dd.autoref as _backend  # type: ignore[no-redef]
-
-    _OPTIONS = {}
+_backend = cudd if cudd is not None else autoref  # dd's pure-Python BDD without CUDD
+# Automata are small: a 16 MiB estimate makes a CUDD manager ~50x faster to create than
+# CUDD's default (it is a sizing hint, not a limit).
+_OPTIONS: dict[str, int] = (
+    {"memory_estimate": 2**24, "initial_cache_size": 2**12} if cudd is not None else {})
 
 __all__ = ["BACKEND", "label_cubes", "new_manager"]
 

@@ -12,14 +12,15 @@ import json
 import re
 import shutil
 import subprocess
-from typing import Any
-
-import networkx as nx
+from typing import TYPE_CHECKING, Any
 
 from .acceptance import Acceptance, AcceptanceKind
 from .automaton import Automaton
 from .bdd import label_cubes, new_manager
 from .condition import acceptance_condition
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 __all__ = [
     "JSON_FORMAT",
@@ -249,6 +250,8 @@ def to_networkx(aut: Automaton) -> nx.MultiDiGraph:
     `acceptance`.  The graph holds no BDD nodes: networkx graphs keep reference cycles,
     and a collected cycle may free a CUDD manager before its nodes.
     """
+    import networkx as nx  # here: 0.4 s to import, and only this export needs it
+
     marks = aut.marks or ()
     g = nx.MultiDiGraph(aps=aut.aps, acceptance=aut.acceptance)
     for q in range(aut.num_states):

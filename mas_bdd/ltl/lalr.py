@@ -2,15 +2,21 @@
 `lexer`, reduced straight to hash-consed `Formula` nodes (no parse tree is built, and
 nothing recurses: lark's LALR parser keeps its stack in a list), and its error messages.
 
-Importing this module imports lark; the grammar is built on the first parse and kept.
+Importing this module imports lark; the grammar's tables are built (or loaded from the
+user's cache, ``$XDG_CACHE_HOME/mas_bdd``) on the first parse and kept.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
+import sys
+import tempfile
 import threading
 from collections.abc import Callable, Iterator
 from functools import cache
 from importlib import resources
+from pathlib import Path
 
 from lark import Lark, Transformer
 from lark.exceptions import UnexpectedToken
@@ -142,9 +148,45 @@ def _bounded(letter: str, low: int, high: int | None, f: Formula) -> Formula:
 
 @cache
 def _parser() -> Lark:
+    """The parser, loaded from the user's cache when a previous run saved it: building
+    lark's LALR tables takes 0.1 s, a noticeable part of a small run's start-up."""
     grammar = resources.files(__package__).joinpath("ltl.lark").read_text(encoding="utf-8")
-    return Lark(grammar, parser="lalr", lexer=_Tokens, transformer=_ToFormula(),
-                maybe_placeholders=False)
+    options = {"lexer": _Tokens, "transformer": _ToFormula()}
+    saved = _cache_file(grammar)
+    if saved is not None:
+        try:
+            with saved.open("rb") as f:
+                return Lark.load(f, **options)
+        except Exception:  # absent, damaged or from another lark: build it afresh
+            pass
+    parser = Lark(grammar, parser="lalr", maybe_placeholders=False, **options)
+    if saved is not None:
+        _save(parser, saved)
+    return parser
+
+
+def _cache_file(grammar: str) -> Path | None:
+    """Where the tables of `grammar` are kept for this lark and Python (None: no home)."""
+    import lark
+
+    try:
+        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    except RuntimeError:  # no home directory to be found
+        return None
+    key = hashlib.sha256(f"{grammar}\0{lark.__version__}\0{sys.version_info[:2]}".encode())
+    return base / "mas_bdd" / f"ltl-parser-{key.hexdigest()[:20]}.pickle"
+
+
+def _save(parser: Lark, path: Path) -> None:
+    """Write the tables beside `path` and rename them into place, so a concurrent run
+    reads the whole file or none; a cache that cannot be written is left out."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
+        with tempfile.NamedTemporaryFile("wb", dir=path.parent, delete=False) as f:
+            parser.save(f)
+        os.replace(f.name, path)
+    except OSError:
+        pass
 
 
 def parse(text: str, max_depth: int) -> Formula:

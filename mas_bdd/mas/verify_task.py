@@ -22,12 +22,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import networkx as nx
 import numpy as np
 
 from mas_bdd.abstraction import Approximation, LabellingError, SymbolicModel, atom_labels, cell_mask
 from mas_bdd.abstraction.labelling import AtomLabel
 from mas_bdd.automata import AcceptanceKind, Automaton, label_cubes
+from mas_bdd.automata.digraph import Successors, reachable, reverse, sccs
 from mas_bdd.ltl import LTLSyntaxError, ap_polarities, parse
 from mas_bdd.mas.problem import Agent
 from mas_bdd.symbolic import BDDNode, Context, IntVar
@@ -137,47 +137,38 @@ def _initial(agent: Agent, model: SymbolicModel, q: IntVar, automaton: Automaton
     return {**model.cell_values(index), q: automaton.step(automaton.initial, letter)}
 
 
-def _graph(automaton: Automaton) -> nx.DiGraph:
-    """The automaton's states and its edges with a satisfiable label."""
-    g = nx.DiGraph()
-    g.add_nodes_from(range(automaton.num_states))
-    g.add_edges_from((q, dst) for q, out in enumerate(automaton.edges) for label, dst in out
-                     if label != automaton.bdd.false)
-    return g
-
-
-def _cyclic(g: nx.DiGraph, scc: set[int]) -> bool:
-    return len(scc) > 1 or any(g.has_edge(v, v) for v in scc)
+def _cyclic(succ: Successors, scc: set[int]) -> bool:
+    return len(scc) > 1 or any(v in succ[v] for v in scc)
 
 
 def live_states(automaton: Automaton) -> set[int]:
     """States with a non-empty language: they reach a cycle the acceptance accepts."""
-    g = _graph(automaton)
+    succ = automaton.successor_lists()
     acc = automaton.acceptance
     good: set[int] = set()
     if acc.kind is AcceptanceKind.GENERALIZED_BUCHI:
-        for scc in nx.strongly_connected_components(g):
+        for scc in sccs(succ):
             marks = set().union(*(automaton.marks[v] for v in scc))
-            if _cyclic(g, scc) and marks >= set(range(acc.num_sets)):
+            if _cyclic(succ, scc) and marks >= set(range(acc.num_sets)):
                 good |= scc
     else:
         colours = automaton.min_even_colours()
         for c in sorted({c for c in colours if c % 2 == 0}):
-            high = g.subgraph([v for v in g if colours[v] >= c])
-            for scc in nx.strongly_connected_components(high):
+            high = [[w for w in out if colours[w] >= c] if colours[q] >= c else []
+                    for q, out in enumerate(succ)]
+            for scc in sccs(high):
                 if _cyclic(high, scc) and any(colours[v] == c for v in scc):
                     good |= scc
-    return good.union(*(nx.ancestors(g, v) for v in good))
+    return reachable(reverse(succ), good)
 
 
 def forbidden_atoms(automaton: Automaton) -> set[str]:
     """Atoms on which every edge from a reachable state leads to an empty language."""
-    g = _graph(automaton)
     live = live_states(automaton)
-    reachable = {automaton.initial} | nx.descendants(g, automaton.initial)
+    seen = reachable(automaton.successor_lists(), [automaton.initial])
     bdd = automaton.bdd
     return {a for a in automaton.aps
-            if all(dst not in live for q in reachable for label, dst in automaton.edges[q]
+            if all(dst not in live for q in seen for label, dst in automaton.edges[q]
                    if label & bdd.var(a) != bdd.false)}
 
 

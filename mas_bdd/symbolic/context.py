@@ -20,17 +20,11 @@ from typing import Any
 
 import numpy as np
 
-try:  # pragma: no cover - exercised implicitly
-    import dd.cudd as _cudd
-
-    _HAVE_CUDD = True
-except ImportError:  # pragma: no cover - depends on the platform
-    _cudd = None
-    _HAVE_CUDD = False
-
-import dd.autoref as _autoref
-
+from mas_bdd._dd import autoref as _autoref
+from mas_bdd._dd import cudd as _cudd
 from mas_bdd.budget import manager_cap
+
+_HAVE_CUDD = _cudd is not None
 
 BDDNode = Any  # a node (``Function``) of the context's manager
 FULL = 0.9  # a failed operation with this share of CUDD's cap in use ran out of memory

@@ -35,9 +35,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from enum import Enum
 
-import networkx as nx
-
 from mas_bdd.automata import AcceptanceKind
+from mas_bdd.automata.digraph import Successors, reachable, sccs
 from mas_bdd.symbolic import BDDNode, Context
 from mas_bdd.synthesis.controller import Controller, progress
 from mas_bdd.synthesis.fixpoints import buchi, persistence
@@ -76,12 +75,11 @@ def close_gaps(colours: Sequence[int]) -> list[int]:
     return [out[c] for c in colours]
 
 
-def _settles(colours: Sequence[int], graph: nx.DiGraph) -> bool:
+def _settles(colours: Sequence[int], succ: Successors) -> bool:
     """No run leaves the good states and comes back to them."""
     good = {q for q, c in enumerate(colours) if c % 2 == 0}
-    left = {d for q in good for d in graph.successors(q) if d not in good}
-    after = set(left).union(*(nx.descendants(graph, q) for q in left))
-    return not after & good
+    left = {d for q in good for d in succ[q] if d not in good}
+    return not reachable(succ, left) & good
 
 
 @dataclass(frozen=True)
@@ -117,11 +115,8 @@ class Conjunct:
         """The conjunct of min-even ``colours`` (one per automaton state) on ``product``."""
         aut = product.automaton
         colours = close_gaps(colours)
-        graph = nx.DiGraph()
-        graph.add_nodes_from(range(aut.num_states))
-        graph.add_edges_from((q, d) for q, out in enumerate(aut.edges) for _, d in out)
-        weak = all(len({colours[q] for q in scc}) == 1
-                   for scc in nx.strongly_connected_components(graph))
+        succ = aut.successor_lists()
+        weak = all(len({colours[q] for q in scc}) == 1 for scc in sccs(succ))
         used = set(colours)
         if weak:
             task = TaskClass.WEAK
@@ -135,7 +130,7 @@ class Conjunct:
         preds = tuple(ctx.in_set(product.q, [q for q, c in enumerate(colours) if c == k])
                       for k in range(max(colours) + 1))
         good = ctx.in_set(product.q, [q for q, c in enumerate(colours) if c % 2 == 0])
-        return cls(name, task, preds, good, _settles(colours, graph))
+        return cls(name, task, preds, good, _settles(colours, succ))
 
 
 def conjuncts_of(name: str, product: ProductAgent) -> list[Conjunct]:

@@ -17,8 +17,7 @@ from collections import deque
 from collections.abc import Callable
 from typing import Any
 
-import networkx as nx
-
+from ..automata.digraph import sccs
 from ..ltl import Formula, holds_on_lasso
 from .progression import Structure
 
@@ -27,12 +26,9 @@ __all__ = ["weak_flags"]
 
 def weak_flags(s: Structure, f: Formula, labels: Any) -> list[bool]:
     """Per state: whether its SCC is accepting; state 0 is initial and has obligation f."""
-    graph = nx.DiGraph()
-    graph.add_nodes_from(range(len(s.edges)))
-    graph.add_edges_from((q, d) for q, out in enumerate(s.edges) for d in out)
     from_initial = _shortest_paths(s, 0, lambda q: True)
     flags = [False] * len(s.edges)
-    for scc in nx.strongly_connected_components(graph):
+    for scc in sccs([list(out) for out in s.edges]):
         q = min(scc)
         if len(scc) == 1 and q not in s.edges[q]:
             continue
