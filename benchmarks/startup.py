@@ -26,8 +26,10 @@ from common import ROOT, machine_info, write_results
 
 SPEC = ROOT / "specs" / "patrol-1-agent.toml"
 COMMANDS = {
-    "help": ["--help"],
+    "--help": ["--help"],
     "run patrol-1-agent": ["run", str(SPEC), "--quiet", "--out", "{out}"],
+    "run patrol-1-agent --no-plots": ["run", str(SPEC), "--quiet", "--no-plots", "--out",
+                                      "{out}"],
 }
 
 
@@ -41,14 +43,21 @@ def _commit(root: Path) -> str:
         return root.name
 
 
-def wall(root: Path, argv: list[str], out: str) -> float:
-    """Seconds of ``python -m mas_bdd.cli ARGV`` with ``root``'s package first."""
+def wall(root: Path, argv: list[str], out: str) -> float | None:
+    """Seconds of ``python -m mas_bdd.cli ARGV`` with ``root``'s package first; None when
+    ARGV is refused as a usage error (a baseline older than one of its options).
+
+    Bytecode is written and reused, as on a user's machine (an environment with
+    PYTHONDONTWRITEBYTECODE would recompile the package on every start)."""
     env = {**os.environ, "PYTHONPATH": str(root), "MPLBACKEND": "Agg"}
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     args = [a.replace("{out}", out) for a in argv]
     start = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "mas_bdd.cli", *args], cwd=tempfile.gettempdir(),
                           env=env, capture_output=True, text=True, check=False)
     seconds = time.perf_counter() - start
+    if proc.returncode == 2 and "unrecognized arguments" in proc.stderr:
+        return None
     if proc.returncode != 0:
         raise SystemExit(f"{root}: mas-bdd {' '.join(args)} failed: {proc.stderr[-500:]}")
     return seconds
@@ -72,8 +81,11 @@ def main() -> None:
             load.append(os.getloadavg()[0])
             for command, argv in COMMANDS.items():
                 for name, root in roots.items():
-                    times[name][command].append(wall(root, argv, tmp))
-    medians = {k: {c: statistics.median(v) for c, v in per.items()} for k, per in times.items()}
+                    seconds = wall(root, argv, tmp)
+                    if seconds is not None:
+                        times[name][command].append(seconds)
+    medians = {k: {c: statistics.median(v) if v else None for c, v in per.items()}
+               for k, per in times.items()}
     data = {"machine": machine_info(), "runs": args.runs,
             "commits": {k: _commit(r) for k, r in roots.items()}, "seconds": times,
             "medians": medians, "load_average": load}
@@ -86,11 +98,12 @@ def main() -> None:
              + (" | ratio |" if args.baseline else " |"),
              "|---|" + "---|" * (len(roots) + bool(args.baseline))]
     for command in COMMANDS:
-        cells = [f"{medians[k][command]:.3f} s" for k in roots]
+        got = [medians[k][command] for k in roots]
+        cells = ["–" if s is None else f"{s:.3f} s" for s in got]
         if args.baseline:
-            cells.append(f"{medians['baseline'][command] / medians['this'][command]:.2f}×")
-        lines.append(f"| `mas-bdd {' '.join(COMMANDS[command][:2]).replace(str(ROOT) + '/', '')}"
-                     f"` | " + " | ".join(cells) + " |")
+            cells.append("–" if None in got else f"{got[1] / got[0]:.2f}×")
+        label = command.replace("patrol-1-agent", "specs/patrol-1-agent.toml")
+        lines.append(f"| `mas-bdd {label}` | " + " | ".join(cells) + " |")
     for path in write_results(args.out, "startup", data, "\n".join(lines) + "\n"):
         print(f"wrote {path}")
 

@@ -224,16 +224,16 @@ def test_version(capsys):
 
 
 def test_choices_of_the_command_line_are_the_library_s():
-    from mas_bdd import cli
+    from mas_bdd import cli, cli_automata
     from mas_bdd.mas import Layout
     from mas_bdd.synthesis import ControllerKind
     from mas_bdd.translate import BACKENDS
 
     assert tuple(k.value for k in ControllerKind) == cli.LOCALS
     assert tuple(k.value for k in Layout) == cli.LAYOUTS
-    assert set(cli.BACKENDS) == set(BACKENDS)
-    for fmt in cli.FORMATS:
-        assert callable(cli._writer(fmt))
+    assert set(cli_automata.BACKENDS) == set(BACKENDS)
+    for fmt in cli_automata.FORMATS:
+        assert callable(cli_automata._writer(fmt))
 
 
 # --- item 8: start-up loads only what a command uses ------------------------------------
