@@ -19,13 +19,8 @@ it into a :class:`SpecError` naming the file and the field.
 
 from __future__ import annotations
 
-import dataclasses
-import difflib
-import importlib
-import inspect
 import math
 import re
-import sys
 import tomllib
 import warnings
 from collections.abc import Callable, Mapping
@@ -34,235 +29,27 @@ from typing import Any
 
 import numpy as np
 
-from mas_bdd.abstraction import (
-    Affine,
-    Continuous,
-    Dynamics,
-    Grid,
-    Region,
-    dcdc,
-    integrator,
-    omnidirectional,
-    single_integrator,
-    unicycle,
-    vehicle,
-)
+from mas_bdd.abstraction import Continuous, Grid, Region
 from mas_bdd.abstraction.budget import abstraction_bytes
 from mas_bdd.automata import Automaton, AutomatonError, HOAError, for_games, from_hoa
 from mas_bdd.budget import physical_bytes
+from mas_bdd.io.spec_dynamics import read_dynamics
+from mas_bdd.io.spec_reader import Reader, SpecError, SpecWarning, show
 from mas_bdd.ltl import LTLSyntaxError, parse
 from mas_bdd.mas import Agent, PairBarrier, Problem, ProblemError, all_pairs
 from mas_bdd.mas.problem import check_priority
 
-
-class SpecError(ValueError):
-    """A spec file that cannot be used; ``str()`` names the file and the field."""
-
-    def __init__(self, path: str, field: str, message: str) -> None:
-        self.path, self.field, self.message = path, field, message
-        where = f"{path}: field {field!r}" if field else path
-        super().__init__(f"{where}: {message}")
-
-
-class SpecWarning(UserWarning):
-    """A spec that is valid but does less than it may seem to ask (e.g. several agents
-    and no barrier); ``str()`` names the file and the field."""
-
-    def __init__(self, path: str, field: str, message: str) -> None:
-        self.path, self.field, self.message = path, field, message
-        super().__init__(f"{path}: field {field!r}: {message}")
-
+__all__ = ["SpecError", "SpecWarning", "load_spec", "spec_error"]
 
 TOP = {"name", "description", "arena", "regions", "agents", "barrier", "priority"}
 ARENA = {"lower", "upper", "eta", "inputs", "dynamics", "position_dims", "periodic",
          "between_samples"}
 AGENT = ARENA | {"name", "initial", "task", "automaton"}
 BARRIER = {"distance", "lipschitz", "gamma", "pairs"}
-DYNAMICS = {"type", "A", "B", "c"}
-
-
-class _Reader:
-    def __init__(self, path: str) -> None:
-        self.path = path
-
-    def fail(self, field: str, message: str) -> SpecError:
-        return SpecError(self.path, field, message)
-
-    def table(self, value: Any, field: str, allowed: set[str]) -> Mapping[str, Any]:
-        if not isinstance(value, dict):
-            raise self.fail(field, f"expected a table, got {_show(value)}")
-        unknown = sorted(set(value) - allowed)
-        if unknown:
-            close = difflib.get_close_matches(unknown[0], sorted(allowed), n=1)
-            hint = f"did you mean {close[0]!r}? " if close else ""
-            raise self.fail(f"{field}.{unknown[0]}" if field else unknown[0],
-                            f"unknown field; {hint}allowed here: {', '.join(sorted(allowed))}")
-        return value
-
-    def number(self, value: Any, field: str, positive: bool = False) -> float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise self.fail(field, f"expected a number, got {_show(value)}")
-        if not math.isfinite(value):
-            raise self.fail(field, f"expected a finite number, got {value!r}")
-        if positive and value <= 0:
-            raise self.fail(field, f"must be positive, got {value!r}")
-        return float(value)
-
-    def vector(self, value: Any, field: str, n: int | None = None, positive: bool = False,
-               what: str = "") -> tuple[float, ...]:
-        if not isinstance(value, list) or not value:
-            raise self.fail(field, f"expected a non-empty list of numbers, got {_show(value)}")
-        if n is not None and len(value) != n:
-            raise self.fail(field, f"expected {n} numbers{what}, got {len(value)}")
-        return tuple(self.number(v, f"{field}[{k}]", positive) for k, v in enumerate(value))
-
-    def text(self, value: Any, field: str) -> str:
-        if not isinstance(value, str) or not value.strip():
-            raise self.fail(field, f"expected a non-empty string, got {_show(value)}")
-        return value
-
-
-def _show(value: Any) -> str:
-    """A value as TOML would spell it, with its type for the odd cases."""
-    if isinstance(value, dict):
-        return "a table"
-    if isinstance(value, bool):
-        return f"the boolean {str(value).lower()}"
-    if isinstance(value, str):
-        return f"the string {value!r}"
-    return repr(value)
 
 
 MAX_INPUTS = 2**16  # inputs of one agent: each is tabulated against every cell
-MAX_SUBSTEPS = 10_000  # RK4 steps per sampling period, each over every (cell, input)
-CONTINUOUS = {  # type name -> model function, and whether it takes the state dimension
-    "vehicle": (vehicle, False), "unicycle": (unicycle, False),
-    "omnidirectional": (omnidirectional, False), "dcdc": (dcdc, False),
-    "integrator": (integrator, True),
-}
-
-
-def _dynamics(r: _Reader, value: Any, field: str, grid: Grid, inputs: np.ndarray,
-              base: Path) -> Dynamics:
-    """``"single_integrator"``, or a table: ``type = "affine"`` with A, B (and c); a
-    built-in continuous model (CONTINUOUS) with ``tau`` and optionally ``disturbance``
-    and ``substeps``; or ``type = "python"`` with ``f`` and ``growth`` named
-    ``module:function`` (imported, never evaluated; modules next to the spec file are
-    found too) and optionally ``invariant``, the dimensions ``f`` ignores, which is
-    refused when random shifts refute it."""
-    dim = grid.dim
-    if value == "single_integrator":
-        return single_integrator(dim)
-    if not isinstance(value, dict):
-        what = f"unknown dynamics {value!r}" if isinstance(value, str) else (
-            f"expected a dynamics name or table, got {_show(value)}")
-        raise r.fail(field, f"{what}; use \"single_integrator\" or a table with type = "
-                     f"{' | '.join(repr(k) for k in ('affine', *CONTINUOUS, 'python'))}")
-    kind = value.get("type")
-    if kind == "affine":
-        t = r.table(value, field, DYNAMICS)
-        for key in ("A", "B"):
-            if key not in t:
-                raise r.fail(f"{field}.{key}", "missing (a list of rows)")
-        try:
-            return Affine(np.array(t["A"], dtype=float), np.array(t["B"], dtype=float),
-                          None if "c" not in t else np.array(t["c"], dtype=float))
-        except (ValueError, TypeError) as e:
-            raise r.fail(field, f"not usable as affine dynamics: {e}") from None
-    if kind not in (*CONTINUOUS, "python"):
-        raise r.fail(f"{field}.type", f"expected one of "
-                     f"{', '.join(repr(k) for k in ('affine', *CONTINUOUS, 'python'))}, "
-                     f"got {_show(kind)}")
-    extra = {"f", "growth", "invariant"} if kind == "python" else set()
-    t = r.table(value, field, {"type", "tau", "disturbance", "substeps"} | extra)
-    if "tau" not in t and (kind == "python" or _needs_tau(CONTINUOUS[kind][0])):
-        raise r.fail(f"{field}.tau", "missing (the sampling time)")
-    options: dict[str, Any] = {}
-    if "tau" in t:
-        options["tau"] = r.number(t["tau"], f"{field}.tau", positive=True)
-    if "disturbance" in t:
-        w = t["disturbance"]
-        options["disturbance"] = (r.number(w, f"{field}.disturbance") if not isinstance(w, list)
-                                  else r.vector(w, f"{field}.disturbance", dim,
-                                                what=" (one per state dimension)"))
-    try:
-        if kind == "python":
-            f = _import(r, t.get("f"), f"{field}.f", base)
-            growth = _import(r, t.get("growth"), f"{field}.growth", base)
-            invariant = t.get("invariant", [])
-            if (not isinstance(invariant, list) or len(set(map(repr, invariant))) != len(invariant)
-                    or not all(isinstance(d, int) and not isinstance(d, bool) and 0 <= d < dim
-                               for d in invariant)):
-                raise r.fail(f"{field}.invariant", f"expected a list of distinct dimensions in "
-                             f"0..{dim - 1}, got {_show(invariant)}")
-            model = Continuous(f, growth, options.pop("tau"), dim, inputs.shape[1], **options,
-                               invariant=tuple(invariant))
-            _check_invariance(r, f"{field}.invariant", model, grid, inputs)
-        else:
-            make, takes_dim = CONTINUOUS[kind]
-            model = make(**options, **({"dim": dim} if takes_dim else {}))
-        if "substeps" in t:
-            steps = t["substeps"]
-            if (isinstance(steps, bool) or not isinstance(steps, int) or steps < 1
-                    or steps > MAX_SUBSTEPS):
-                raise r.fail(f"{field}.substeps", f"expected an integer from 1 to "
-                             f"{MAX_SUBSTEPS:,}, got {_show(steps)}")
-            model = dataclasses.replace(model, substeps=steps)
-    except SpecError:
-        raise
-    except ValueError as e:
-        raise r.fail(field, str(e)) from None
-    return model
-
-
-def _check_invariance(r: _Reader, field: str, model: Continuous, grid: Grid,
-                      inputs: np.ndarray) -> None:
-    """Refuse a declared invariance that random shifts over the grid's box refute."""
-    try:
-        found = model.refute_invariance(grid.edge, grid.edge + np.asarray(grid.eta) * grid.shape,
-                                        inputs)
-    except (ValueError, TypeError, ArithmeticError, LookupError, AttributeError) as e:
-        raise r.fail(field, f"f failed on the states drawn to check the invariance: "
-                     f"{type(e).__name__}: {e}") from None
-    if found is not None:
-        d, x, u, shift = found
-        raise r.fail(field, f"f depends on dimension {d}, declared invariant: shifting "
-                     f"x = {np.round(x, 6).tolist()} by {shift:.6g} along it changes f under "
-                     f"u = {np.round(u, 6).tolist()}")
-
-
-def _needs_tau(make: Callable[..., Any]) -> bool:
-    """Whether a built-in model has no default sampling time."""
-    tau = inspect.signature(make).parameters["tau"]
-    return tau.default is inspect.Parameter.empty
-
-
-def _import(r: _Reader, name: Any, field: str, base: Path) -> Callable[..., Any]:
-    """The callable ``module:function``, imported (with the spec's folder searched too)."""
-    text = r.text(name, field) if name is not None else None
-    if text is None:
-        raise r.fail(field, "missing (a callable named module:function)")
-    module, _, attr = text.partition(":")
-    if not module or not attr or not all(p.isidentifier() for p in (*module.split("."),
-                                                                     *attr.split("."))):
-        raise r.fail(field, f"expected module:function (e.g. mymodels:car), got {text!r}")
-    sys.path.insert(0, str(base))
-    try:
-        obj: Any = importlib.import_module(module)
-    except Exception as e:  # an import runs user code: any failure is bad input here
-        raise r.fail(field, f"cannot import {module!r}: {type(e).__name__}: {e}") from None
-    finally:
-        sys.path.remove(str(base))
-    for part in attr.split("."):
-        if not hasattr(obj, part):
-            raise r.fail(field, f"module {module!r} has no {attr!r}")
-        obj = getattr(obj, part)
-    if not callable(obj):
-        raise r.fail(field, f"{text!r} is not callable")
-    return obj
-
-
-def _agent(r: _Reader, raw: Any, k: int, arena: Mapping[str, Any],
+def _agent(r: Reader, raw: Any, k: int, arena: Mapping[str, Any],
            regions: dict[str, tuple[tuple[float, float], ...]],
            eta_override: float | None = None) -> Agent:
     field = f"agents[{k}]"
@@ -294,7 +81,7 @@ def _agent(r: _Reader, raw: Any, k: int, arena: Mapping[str, Any],
                        what=" (one per entry of lower)")
     else:
         raise r.fail(where("eta"), f"expected a positive number or a list of {dim} positive "
-                     f"numbers, got {_show(raw_eta)}")
+                     f"numbers, got {show(raw_eta)}")
     # ``periodic = true`` is the span of the spec's own cells, which the override must fit
     periodic = _periodic(r, merged.get("periodic"), where("periodic"), lower, upper, eta)
     if eta_override is not None:
@@ -313,11 +100,11 @@ def _agent(r: _Reader, raw: Any, k: int, arena: Mapping[str, Any],
                        for d in pos)
             or len(set(pos)) != len(pos)):
         raise r.fail(where("position_dims"), f"expected a list of distinct dimensions in "
-                     f"0..{dim - 1}, got {_show(pos)}")
+                     f"0..{dim - 1}, got {show(pos)}")
     inputs = _inputs(r, merged["inputs"], where("inputs"))
     _check_size(r, grid, len(inputs), name, where)
-    dynamics = _dynamics(r, merged.get("dynamics", "single_integrator"), where("dynamics"), grid,
-                         inputs, Path(r.path).parent)
+    dynamics = read_dynamics(r, merged.get("dynamics", "single_integrator"),
+                             where("dynamics"), grid, inputs, Path(r.path).parent)
     if dynamics.input_dim != inputs.shape[1] or dynamics.state_dim != dim:
         raise r.fail(where("dynamics"), f"dynamics with {dynamics.state_dim} states and "
                      f"{dynamics.input_dim} inputs do not fit the grid ({dim}) and inputs "
@@ -350,7 +137,7 @@ def _agent(r: _Reader, raw: Any, k: int, arena: Mapping[str, Any],
                             tuple(pos)))
     between = merged.get("between_samples", False)
     if not isinstance(between, bool):
-        raise r.fail(where("between_samples"), f"expected true or false, got {_show(between)}")
+        raise r.fail(where("between_samples"), f"expected true or false, got {show(between)}")
     if between and not isinstance(dynamics, Continuous):
         raise r.fail(where("between_samples"), "needs continuous-time dynamics (a flow over "
                      "[0, tau]); this agent's dynamics are a discrete-time map")
@@ -358,7 +145,7 @@ def _agent(r: _Reader, raw: Any, k: int, arena: Mapping[str, Any],
                  automaton, between)
 
 
-def _check_size(r: _Reader, grid: Grid, num_inputs: int, name: str,
+def _check_size(r: Reader, grid: Grid, num_inputs: int, name: str,
                 where: Callable[[str], str]) -> None:
     """Refuse a grid whose abstraction needs more memory than the machine has (before any
     array exists), naming the fields that set its size."""
@@ -375,7 +162,7 @@ def _check_size(r: _Reader, grid: Grid, num_inputs: int, name: str,
                  f"smaller {where('upper')} − {where('lower')} gives fewer cells")
 
 
-def _automaton(r: _Reader, value: Any, field: str) -> Automaton:
+def _automaton(r: Reader, value: Any, field: str) -> Automaton:
     """The HOA file named by ``value`` (relative to the spec's folder), game-ready."""
     where = Path(r.path).parent / r.text(value, field)
     try:
@@ -392,7 +179,7 @@ def _automaton(r: _Reader, value: Any, field: str) -> Automaton:
         raise r.fail(field, f"{where}: {e}") from None
 
 
-def _periodic(r: _Reader, raw: Any, field: str, lower: tuple[float, ...],
+def _periodic(r: Reader, raw: Any, field: str, lower: tuple[float, ...],
               upper: tuple[float, ...], eta: tuple[float, ...]) -> tuple[float | None, ...] | None:
     """One entry per dimension: false, true (the cells span the period: an angle grid
     ``lower = -pi + eta/2 … upper = pi - eta/2`` gets period 2π when it spans it), or the
@@ -401,7 +188,7 @@ def _periodic(r: _Reader, raw: Any, field: str, lower: tuple[float, ...],
         return None
     if not isinstance(raw, list) or len(raw) != len(lower):
         raise r.fail(field, f"expected a list of {len(lower)} entries (false, true or a "
-                     f"period), got {_show(raw)}")
+                     f"period), got {show(raw)}")
     out: list[float | None] = []
     for d, v in enumerate(raw):
         if v is False:
@@ -416,7 +203,7 @@ def _periodic(r: _Reader, raw: Any, field: str, lower: tuple[float, ...],
 
 
 
-def _inputs(r: _Reader, raw: Any, field: str) -> np.ndarray:
+def _inputs(r: Reader, raw: Any, field: str) -> np.ndarray:
     """An explicit list of input vectors, or ``{lower, upper, eta}``: the grid of points
     from ``lower`` to ``upper`` in steps of ``eta`` (as the state grid's cell centres)."""
     if isinstance(raw, dict):
@@ -440,7 +227,7 @@ def _inputs(r: _Reader, raw: Any, field: str) -> np.ndarray:
         return grid.centres()
     if not isinstance(raw, list) or not raw:
         raise r.fail(field, f"expected a non-empty list of input vectors or a table "
-                     f"{{lower, upper, eta}}, got {_show(raw)}")
+                     f"{{lower, upper, eta}}, got {show(raw)}")
     if len(raw) > MAX_INPUTS:
         raise r.fail(field, f"{len(raw):,} inputs; at most {MAX_INPUTS:,} are supported")
     m = len(raw[0]) if isinstance(raw[0], list) else 0
@@ -449,14 +236,14 @@ def _inputs(r: _Reader, raw: Any, field: str) -> np.ndarray:
                      for j, u in enumerate(raw)])
 
 
-def _regions(r: _Reader, raw: Any) -> dict[str, tuple[tuple[float, float], ...]]:
+def _regions(r: Reader, raw: Any) -> dict[str, tuple[tuple[float, float], ...]]:
     if not isinstance(raw, dict):
         raise r.fail("regions", "expected a table of name = [[lo, hi], ...]")
     out = {}
     for name, box in raw.items():
         field = f"regions.{name}"
         if not isinstance(box, list) or not box:
-            raise r.fail(field, f"expected a list of [lo, hi] intervals, got {_show(box)}")
+            raise r.fail(field, f"expected a list of [lo, hi] intervals, got {show(box)}")
         ivs = []
         for k, iv in enumerate(box):
             lo, hi = r.vector(iv, f"{field}[{k}]", 2, what=" [lo, hi]")
@@ -467,14 +254,14 @@ def _regions(r: _Reader, raw: Any) -> dict[str, tuple[tuple[float, float], ...]]
     return out
 
 
-def _gamma(r: _Reader, value: Any, field: str) -> float:
+def _gamma(r: Reader, value: Any, field: str) -> float:
     g = r.number(value, field)
     if not 0 < g < 1:
         raise r.fail(field, f"must lie in (0, 1), got {g:g}")
     return g
 
 
-def _barriers(r: _Reader, raw: Any, names: list[str]) -> tuple[tuple[PairBarrier, ...], float]:
+def _barriers(r: Reader, raw: Any, names: list[str]) -> tuple[tuple[PairBarrier, ...], float]:
     if raw is None:
         if len(names) > 1:
             warnings.warn(SpecWarning(
@@ -499,13 +286,13 @@ def _barriers(r: _Reader, raw: Any, names: list[str]) -> tuple[tuple[PairBarrier
         return all_pairs(names, d, lip), gamma
     if not isinstance(pairs, list):
         raise r.fail("barrier.pairs", f"expected \"all\" or a list of [name, name] pairs, got "
-                     f"{_show(pairs)}")
+                     f"{show(pairs)}")
     out = []
     for k, p in enumerate(pairs):
         if (not isinstance(p, list) or len(p) != 2 or p[0] not in names or p[1] not in names
                 or p[0] == p[1]):
             raise r.fail(f"barrier.pairs[{k}]", f"expected two different agent names from "
-                         f"{', '.join(map(repr, names))}, got {_show(p)}")
+                         f"{', '.join(map(repr, names))}, got {show(p)}")
         out.append(PairBarrier(p[0], p[1], d, lip))
     return tuple(out), gamma
 
@@ -530,7 +317,7 @@ def _toml_error(path: str, text: str, e: tomllib.TOMLDecodeError) -> SpecError:
 MAX_NAME = 100  # characters of a spec's name
 
 
-def _name(r: _Reader, value: Any, stem: str) -> str:
+def _name(r: Reader, value: Any, stem: str) -> str:
     """The spec's name (the file's stem by default).  It names the default output
     folder results/<name>/, so it must be one plain folder name: a name from someone
     else's spec cannot make a run write outside results/."""
@@ -571,7 +358,7 @@ def load_spec(path: str | Path, gamma: float | None = None,
     if eta is not None:
         eta = _eta_override(eta)
     path = str(path)
-    r = _Reader(path)
+    r = Reader(path)
     try:
         text = Path(path).read_bytes().decode("utf-8")
     except FileNotFoundError:
@@ -594,7 +381,7 @@ def load_spec(path: str | Path, gamma: float | None = None,
     agents_raw = raw.get("agents")
     if not isinstance(agents_raw, list) or not agents_raw:
         raise r.fail("agents", "expected at least one [[agents]] table, got "
-                     f"{'none' if agents_raw is None else _show(agents_raw)}")
+                     f"{'none' if agents_raw is None else show(agents_raw)}")
     agents = []
     seen: dict[str, int] = {}
     for k, a in enumerate(agents_raw):
@@ -614,12 +401,12 @@ def load_spec(path: str | Path, gamma: float | None = None,
     return Problem(name, tuple(agents), barriers, spec_gamma, alpha, priority)
 
 
-def _priority(r: _Reader, raw: Any, names: list[str]) -> tuple[str, ...] | None:
+def _priority(r: Reader, raw: Any, names: list[str]) -> tuple[str, ...] | None:
     """The sequential method's planning order: every agent's name once."""
     if raw is None:
         return None
     if not isinstance(raw, list) or not all(isinstance(n, str) for n in raw):
-        raise r.fail("priority", f"expected a list of agent names, got {_show(raw)}")
+        raise r.fail("priority", f"expected a list of agent names, got {show(raw)}")
     try:
         check_priority(raw, names)
     except ValueError as e:
