@@ -76,18 +76,18 @@ def _parse_line(where: str, text: str) -> Formula:
                          f"{caret}") from None
 
 
-def _timed(f: Formula, backend: str) -> tuple[Formula, Automaton, float]:
+def _timed(f: Formula, backend: str, edges: bool) -> tuple[Formula, Automaton, float]:
     """f, its automaton, and the seconds the translation took."""
     import time
 
     from mas_bdd.translate import translate
 
     start = time.perf_counter()
-    aut = translate(f, backend=backend)
+    aut = translate(f, backend=backend, transition_based=edges)
     return f, aut, time.perf_counter() - start
 
 
-def _translate_lines(lines: list[tuple[str, str]], backend: str
+def _translate_lines(lines: list[tuple[str, str]], backend: str, edges: bool
                      ) -> list[tuple[Formula, Automaton, float]]:
     from mas_bdd.translate import TranslationError
 
@@ -95,7 +95,7 @@ def _translate_lines(lines: list[tuple[str, str]], backend: str
     for where, text in lines:
         f = _parse_line(where, text)
         try:
-            done.append(_timed(f, backend))
+            done.append(_timed(f, backend, edges))
         except TranslationError as e:
             raise _FileError(f"{where}: {e}") from None
     return done
@@ -122,7 +122,7 @@ def cmd_translate(args: argparse.Namespace) -> int:
     fmt = args.format or "hoa"
     if args.file is None:  # one formula: errors as for a task in a spec file
         try:
-            done = [_timed(parse(args.formula), args.backend)]
+            done = [_timed(parse(args.formula), args.backend, args.transition_based)]
             text = _stats(done) if args.stats else _writer(fmt)(done[0][1])
         except (LTLSyntaxError, TranslationError, GraphvizNotFound) as e:
             return _fail(str(e), 2)
@@ -131,7 +131,8 @@ def cmd_translate(args: argparse.Namespace) -> int:
         return _fail(f"--format {fmt} holds one automaton; with -F use --format "
                      f"{' or '.join(STREAM_FORMATS)}, or --stats", 2)
     try:
-        done = _translate_lines(_formula_lines(args.file), args.backend)
+        done = _translate_lines(_formula_lines(args.file), args.backend,
+                                args.transition_based)
     except _FileError as e:
         return _fail(str(e), 2)
     if args.stats:
@@ -172,6 +173,9 @@ def add_automaton_parsers(sub: argparse._SubParsersAction) -> None:
     tr.add_argument("--backend", choices=BACKENDS, default="native",
                     help="native, spot (Spot's Python bindings), or auto (spot when it "
                     "imports, else native)")
+    tr.add_argument("--transition-based", action="store_true",
+                    help="acceptance marks on edges, as Spot's automata have them (often "
+                    "fewer states); by default on states, what the games of `run` take")
     out = tr.add_mutually_exclusive_group()
     out.add_argument("--format", choices=FORMATS, default=None,
                      help="output format (default hoa; with -F only hoa or dot)")

@@ -688,18 +688,24 @@ State: 0
 """
 
 
-def test_transition_based_acceptance_splits_states():
-    aut = from_hoa(SPOT_TGBA_GFA)
-    assert aut.num_states == 2 and aut.marks == (E, frozenset({0}))
-    assert aut.state_names == ("0", "0 {0}")
-    assert aut.is_deterministic() and aut.is_complete()
-    assert verdicts(aut, [([], [A]), ([], [E]), ([], [E, A]), ([A], [E])]) \
-        == [True, False, True, False]
-    aut = from_hoa(OWL_STYLE_PARITY)
-    assert aut.acceptance == Acceptance(K.PARITY_MIN_EVEN, 3)
-    assert aut.num_states == 4 and aut.is_deterministic()
-    assert sorted(aut.marks, key=sorted) == [E, {0}, {1}, {2}]
-    assert verdicts(aut, PARITY_LASSOS) == PARITY_VERDICTS
+def test_transition_based_acceptance_stays_on_the_edges():
+    tgba = from_hoa(SPOT_TGBA_GFA)
+    assert tgba.num_states == 1 and sorted(tgba.edge_marks[0], key=len) == [E, {0}]
+    split = tgba.state_based()  # what games take: states split by their entering marks
+    assert split.num_states == 2 and split.marks == (E, frozenset({0}))
+    lassos = [([], [A]), ([], [E]), ([], [E, A]), ([A], [E])]
+    for aut in (tgba, split):
+        assert aut.is_deterministic() and aut.is_complete()
+        assert verdicts(aut, lassos) == [True, False, True, False]
+    parity = from_hoa(OWL_STYLE_PARITY)
+    assert parity.acceptance == Acceptance(K.PARITY_MIN_EVEN, 3)
+    assert parity.num_states == 1 and parity.transition_based
+    split = parity.state_based()
+    assert split.num_states == 4 and split.is_deterministic()
+    assert sorted(split.marks, key=sorted) == [E, {0}, {1}, {2}]
+    for aut in (parity, split):
+        assert verdicts(aut, PARITY_LASSOS) == PARITY_VERDICTS
+    assert to_hoa(from_hoa(to_hoa(parity))) == to_hoa(parity)  # a round trip keeps it
 
 
 def test_state_marks_are_shared_by_outgoing_edges():
@@ -928,7 +934,7 @@ def test_colored_is_written_only_when_every_state_has_one_mark():
 
 
 def test_colored_transition_marks_are_checked_per_edge():
-    assert from_hoa(OWL_STYLE_PARITY).num_states == 4  # colored: every edge in one set
+    assert from_hoa(OWL_STYLE_PARITY).transition_based  # colored: every edge in one set
     # (no automaton alive while an error is raised: a cycle through the traceback may
     # free its manager before its nodes)
     e = error_of(OWL_STYLE_PARITY.replace("[1] 0 {0}", "[1] 0"))

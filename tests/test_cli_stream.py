@@ -158,3 +158,17 @@ def test_subprocess_pipe():
     assert p.returncode == 2 and p.stdout == ""
     assert p.stderr == ("mas-bdd: <stdin>:2: LTL syntax error at column 4: unexpected end of "
                         "formula, expected a formula\n  G !\n     ^\n")
+
+
+def test_transition_based_output_has_marks_on_edges_and_the_same_language(capsys, formulas):
+    rc, out, _ = run(capsys, "translate", "GF a & GF b", "--transition-based")
+    assert rc == 0
+    (aut,) = read_hoa_stream(out)
+    assert aut.edge_marks is not None and aut.num_states == 2  # state-based needs 3
+    assert_means(aut, "GF a & GF b")
+    rc, out, _ = run(capsys, "translate", "-F", formulas, "--transition-based", "--stats")
+    rc_sb, out_sb, _ = run(capsys, "translate", "-F", formulas, "--stats")
+    assert rc == rc_sb == 0
+    edges = [int(r["states"]) for r in csv.DictReader(io.StringIO(out))]
+    states = [int(r["states"]) for r in csv.DictReader(io.StringIO(out_sb))]
+    assert len(edges) == len(states) and all(e <= s for e, s in zip(edges, states, strict=True))

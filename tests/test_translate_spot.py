@@ -147,9 +147,9 @@ State: 0
         (PARITY, "F G !b & G F !a", K.PARITY_MAX_ODD, 3),
         (BUCHI, "G (a -> F b)", K.BUCHI, 2),
         (COBUCHI, "F G a", K.COBUCHI, 2),
-        # each state split by the marks of its entering edges, plus the unmarked start
-        (TRANS_PARITY, "F G !b & G F !a", K.PARITY_MAX_ODD, 4),
-        (TRANS_BUCHI, "G F a", K.BUCHI, 2),
+        # marks on the edges, as Spot wrote them
+        (TRANS_PARITY, "F G !b & G F !a", K.PARITY_MAX_ODD, 1),
+        (TRANS_BUCHI, "G F a", K.BUCHI, 1),
     ],
 )
 def test_spot_hoa_becomes_an_automaton_of_the_formula(text, formula, kind, states):
@@ -219,6 +219,12 @@ def test_spot_backend_asks_spot_for_a_deterministic_parity_automaton(monkeypatch
     assert SPOT_OPTIONS == ("parity", "deterministic", "complete", "sbacc")
     assert aut.acceptance.kind is K.PARITY_MAX_ODD
     assert_means(aut, "F G !b & G F !a")
+
+
+def test_transition_based_asks_spot_without_sbacc(monkeypatch):
+    calls = fake_spot(monkeypatch, lambda _: SpotAutomaton(PARITY))
+    translate("F G !b & G F !a", backend="spot", transition_based=True)
+    assert calls == [("F G !b & G F !a", ("parity", "deterministic", "complete"))]
 
 
 def test_formula_goes_to_spot_in_spot_syntax(monkeypatch):

@@ -11,12 +11,11 @@ Format: https://adl.github.io/hoaf/ (the `ltl2tgba`/Owl output style). What we r
   then recognised by its meaning (its truth table over the sets visited infinitely often),
   with or without `acc-name:`; a condition outside those kinds raises `HOAError` whose
   `condition` attribute holds the parsed formula;
-- state-based marks (`State: 0 {0}`) and transition-based ones (`[0] 1 {0}`). Our
-  `Automaton` marks states, so when the edges leaving one state carry different marks each
-  state is split by the marks of the edge that enters it: state (q, M) carries M, and the
-  edges leaving it are those of q, going to (q', M') for an edge q -M'-> q'. A mark then
-  recurs on the run iff the edge carrying it does, which is what acceptance asks about.
-  Only the split states reachable from the initial one are kept;
+- state-based marks (`State: 0 {0}`) and transition-based ones (`[0] 1 {0}`). When the
+  edges leaving some state carry different marks, the automaton keeps its marks on the
+  edges (`Automaton.edge_marks`; `Automaton.state_based()` splits states by the marks of
+  the edge entering them, which games do); otherwise each state carries the marks of its
+  edges;
 - several `Start:` states: a fresh initial state (numbered last) takes the edges of all of
   them, so the language is kept; `is_deterministic()` then tells whether the result is
   still deterministic. Universal branching (`Start: 0&1`, `1&2` as a destination) is
@@ -34,7 +33,7 @@ transition-based automata), explicit labels over AP indices (an irredundant sum 
 products), `acc-name:` with the matching `Acceptance:` formula, and `properties:` with
 `trans-labels explicit-labels`, `state-acc` or `trans-acc`, plus `colored`, `complete` and
 `deterministic` where they hold. `from_hoa(to_hoa(a))` has the states, edges, labels,
-marks, names and acceptance of `a` (a transition-based `a` comes back split as above).
+marks, names and acceptance of `a`, transition-based or not.
 """
 
 from __future__ import annotations
@@ -43,7 +42,6 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any, NoReturn
 
-from .acceptance import Acceptance
 from .automaton import Automaton
 from .bdd import new_manager
 from .condition import AccCondition, UnsupportedCondition, classify
@@ -489,8 +487,7 @@ def _build(reader: _Reader, h: _Header, states: dict[int, _State]) -> Automaton:
     if lie is not None:
         edges = labels = None  # the error must hold no BDD nodes (see _Labels)
         reader.fail(*lie)
-    if trans_marks and any(len({m for _, _, m in out}) > 1 for out in edges):
-        return _split(h, labels.bdd, acceptance, edges, names)
+    on_edges = trans_marks and any(len({m for _, _, m in out}) > 1 for out in edges)
     marks = [next(iter({m for _, _, m in out}), own[q]) for q, out in enumerate(edges)]
     named = any(name is not None for name in names)
     initial = h.starts[0].value
@@ -503,48 +500,9 @@ def _build(reader: _Reader, h: _Header, states: dict[int, _State]) -> Automaton:
     return Automaton(
         aps=tuple(h.aps), bdd=labels.bdd, num_states=len(edges), initial=initial,
         edges=[[(label, dst) for label, dst, _ in out] for out in edges],
-        acceptance=acceptance, marks=marks,
+        acceptance=acceptance, marks=None if on_edges else marks,
         state_names=[name or "" for name in names] if named else None,
-    )
-
-
-def _split(h: _Header, bdd: Any, acceptance: Acceptance,
-           edges: list[list[tuple[Any, int, frozenset[int]]]],
-           names: list[str | None]) -> Automaton:
-    """State-based version of transition-based marks: state (q, M) for an edge -M-> q."""
-    init: Any = "initial"
-    starts = list(dict.fromkeys(t.value for t in h.starts))
-    if len(starts) == 1:
-        init = (starts[0], frozenset())
-    index = {init: 0}
-    order = [init]
-    out_edges: list[list[tuple[Any, int]]] = []
-    i = 0
-    while i < len(order):
-        node = order[i]
-        source = [e for q in starts for e in edges[q]] if node == "initial" else edges[node[0]]
-        out = []
-        for label, dst, marks in source:
-            key = (dst, marks)
-            if key not in index:
-                index[key] = len(order)
-                order.append(key)
-            out.append((label, index[key]))
-        out_edges.append(out)
-        i += 1
-
-    def name(node: Any) -> str:
-        if node == "initial":
-            return node
-        q, marks = node
-        base = names[q] or str(q)
-        return f"{base} {{{' '.join(map(str, sorted(marks)))}}}" if marks else base
-
-    return Automaton(
-        aps=tuple(h.aps), bdd=bdd, num_states=len(order), initial=0, edges=out_edges,
-        acceptance=acceptance,
-        marks=[frozenset() if node == "initial" else node[1] for node in order],
-        state_names=[name(node) for node in order],
+        edge_marks=[[m for _, _, m in out] for out in edges] if on_edges else None,
     )
 
 

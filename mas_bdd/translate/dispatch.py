@@ -22,8 +22,7 @@ def translate(formula: Formula | str, backend: str = "native",
     Master Theorem, see `native` and `dpa`), "spot" (Spot's parity automata through its
     Python bindings, see `spot`), "auto" (Spot when `import spot` works, else native).
     Acceptance is on states (what games here take), or with `transition_based` on edges,
-    as Spot's automata have it, often with fewer states (native backend; Spot's automaton
-    is asked for state-based acceptance either way).
+    as Spot's automata have it, often with fewer states.
     """
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
@@ -31,5 +30,5 @@ def translate(formula: Formula | str, backend: str = "native",
     if backend == "auto":
         backend = "spot" if spot_available() else "native"
     if backend == "spot":
-        return translate_spot(f)
+        return translate_spot(f, transition_based)
     return translate_native(f, transition_based)

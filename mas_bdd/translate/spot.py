@@ -17,7 +17,7 @@ from .errors import TranslationError
 __all__ = ["SPOT_OPTIONS", "automaton_from_spot_hoa", "spot_available", "translate_spot"]
 
 SPOT_OPTIONS = ("parity", "deterministic", "complete", "sbacc")
-"""The options given to `spot.translate`."""
+"""The options given to `spot.translate` (without "sbacc" for transition-based output)."""
 
 # What Spot's bindings raise for a formula or automaton they cannot handle.
 _SPOT_ERRORS = (RuntimeError, SyntaxError, ValueError)
@@ -32,9 +32,10 @@ def spot_available() -> bool:
     return True
 
 
-def translate_spot(f: Formula) -> Automaton:
-    """Spot's deterministic complete parity automaton for f; TranslationError if Spot is
-    missing, fails, or returns anything else."""
+def translate_spot(f: Formula, transition_based: bool = False) -> Automaton:
+    """Spot's deterministic complete parity automaton for f, with acceptance on states
+    or (``transition_based``) on edges; TranslationError if Spot is missing, fails, or
+    returns anything else."""
     try:
         import spot
     except ImportError as e:
@@ -43,7 +44,8 @@ def translate_spot(f: Formula) -> Automaton:
             "use backend='native'"
         ) from e
     try:
-        aut = spot.translate(str(f), *SPOT_OPTIONS)
+        options = SPOT_OPTIONS[:-1] if transition_based else SPOT_OPTIONS
+        aut = spot.translate(str(f), *options)
         if not spot.is_deterministic(aut):
             raise TranslationError(_not_deterministic(f))
         text = aut.to_str("hoa")
