@@ -156,7 +156,10 @@ def test_eta_sweep(tmp_path):
     rows = [[c.strip() for c in line.strip("|").split("|")] for line in md.splitlines()
             if line.startswith("| paper-2-agents |")]
     assert [r[4] for r in rows] == ["0.5", "1"]  # the η column
-    assert [int(r[17].replace(",", "")) for r in rows] == [  # largest iterate
+    head = next([c.strip() for c in line.strip("|").split("|")] for line in md.splitlines()
+                if line.startswith("| spec |"))
+    largest = head.index("largest iterate")
+    assert [int(r[largest].replace(",", "")) for r in rows] == [  # largest iterate
         r["peak_iterate_nodes"] for r in data["runs"]]
 
 
@@ -346,6 +349,7 @@ def test_sequential_method_per_condition_and_verified(tmp_path):
     for r in runs:
         assert r["status"] == "ok" and r["verified"] is True and r["time_verify"] > 0
         assert (r["safety_size"] is None) == (r["method"] == "sequential")
+        assert (r["orders"] == 1) if r["method"] == "sequential" else r["orders"] is None
     assert data["config"]["verify"] and data["config"]["conditions"] == ["keep", "safe-set"]
     table = prefix.with_name("seq.md").read_text()
     assert "| sequential (safe-set) |" in table and "| monolithic |" in table

@@ -27,7 +27,7 @@ STATUSES = ("ok", "unrealisable", "timeout", "out-of-memory", "error", "skipped"
 POINT = ("spec", "source", "method", "condition", "gamma", "eta", "agents")
 TIME_FIELDS = tuple(f"time_{s}" for s in (*STEPS, "total"))
 FIELDS = (*POINT, "run", "status", "step", "message", *TIME_FIELDS, "time_simulate", "size",
-          "domain", "product_states", "bdd_nodes", "safety_size", "peak_iterate_nodes",
+          "domain", "product_states", "bdd_nodes", "safety_size", "orders", "peak_iterate_nodes",
           "peak_live_nodes",
           "min_distance", "all_reached", "verified", "time_verify", "peak_rss_mb", "elapsed")
 MEASURED = frozenset({*TIME_FIELDS, "time_simulate", "time_verify", "peak_iterate_nodes",
@@ -92,6 +92,7 @@ def medians(records: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
                   "peak_live_nodes"):
             row[k] = _median([r[k] for r in done])
         row["peak_iterate_nodes"] = _median([r["peak_iterate_nodes"] for r in runs], low=True)
+        row["orders"] = _median([r["orders"] for r in done], low=True)
         for k in COUNTS:
             row[k] = _median([r[k] for r in ok], low=True)
         row["counts_vary"] = any(len({r[k] for r in ok}) > 1 for k in COUNTS)

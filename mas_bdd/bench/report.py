@@ -55,8 +55,8 @@ def _status(row: dict[str, Any]) -> str:
 
 
 HEAD = ("spec", "agents", "method", "γ", "η", "runs", "status", "total (s)", *STEPS, "size",
-        "domain", "BDD nodes", "Ĉ_S size", "largest iterate", "peak live nodes", "peak RSS (MiB)",
-        "min dist", "all reached", "verified", "verify (s)")
+        "domain", "BDD nodes", "Ĉ_S size", "orders", "largest iterate", "peak live nodes",
+        "peak RSS (MiB)", "min dist", "all reached", "verified", "verify (s)")
 
 
 def _cells(row: dict[str, Any]) -> list[str]:
@@ -67,7 +67,7 @@ def _cells(row: dict[str, Any]) -> list[str]:
     eta = "spec" if row["eta"] is None else f"{row['eta']:g}"
     return [row["spec"], str(row["agents"]), label(row), f"{row['gamma']:g}", eta,
             str(row["runs"]), _status(row), _num(row["time_total"], ".3f"),
-            *(_num(row[f"time_{s}"], ".3f") for s in STEPS), *counts,
+            *(_num(row[f"time_{s}"], ".3f") for s in STEPS), *counts, _num(row["orders"], "d"),
             _num(row["peak_iterate_nodes"], ","), _num(row["peak_live_nodes"], ",.0f"),
             _num(row["peak_rss_mb"], ".0f"), _num(row["min_distance"], "g"),
             yes[row["all_reached"]], yes[row["verified"]], _num(row["time_verify"], ".3f")]
@@ -111,7 +111,9 @@ def markdown(data: dict[str, Any], title: str) -> str:
         "simulation over the ok runs.  Size: allowed (state, input) pairs of the "
         "controller; domain: its states; BDD nodes: the controller's; Ĉ_S size: allowed "
         "pairs of the composed system (pruned by the barriers for the proposed method, "
-        "admissible for the monolithic one); largest iterate: "
+        "admissible for the monolithic one); orders: the priority orders the sequential "
+        "method planned in (the last one planned every agent, unless unrealisable); "
+        "largest iterate: "
         "the largest fixpoint iterate (for a run stopped at a cap, the last reported); "
         f"peak live nodes: the BDD manager's peak (as CUDD samples it); {sim}.", "",
         "| " + " | ".join(HEAD) + " |", "|" + "---|" * len(HEAD),

@@ -115,6 +115,8 @@ def execute(task: dict[str, Any], tracker: Tracker, memory: int | None = None
                     "peak_iterate_nodes": tracker.peak or None,
                     "message": str(spec_error(shown, problem, e))}
     out.update({f"time_{k}": result.times[k] for k in (*STEPS, "total")})
+    if result.ordering is not None:  # the sequential method: the orders it planned in
+        out["orders"] = len(result.ordering.tried)
     out.update(peak_iterate_nodes=tracker.peak or None,
                peak_live_nodes=result.ctx.peak_live_nodes())
     if result.out_of_memory:
