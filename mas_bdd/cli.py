@@ -36,7 +36,6 @@ METHOD_GROUPS = {"both": METHODS[:2], "all": METHODS}
 CONDITIONS = ("keep", "safe-set")  # mas_bdd.mas.Condition
 LOCALS = ("permissive", "progress")  # mas_bdd.synthesis.ControllerKind
 LAYOUTS = ("agents", "interleaved")  # mas_bdd.mas.Layout
-"""Formats that hold several automata one after another (the -F output)."""
 
 
 def _fail(message: str, status: int) -> int:

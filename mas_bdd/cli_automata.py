@@ -20,6 +20,7 @@ if TYPE_CHECKING:  # the command line imports the layers only when a command run
 FORMATS = ("dot", "hoa", "json", "svg")  # the writers of mas_bdd.automata
 BACKENDS = ("native", "spot", "auto")  # mas_bdd.translate.BACKENDS
 STREAM_FORMATS = ("hoa", "dot")
+"""Formats that hold several automata one after another (the -F output)."""
 STATS_HEADER = ("formula", "states", "acc_sets", "acceptance", "seconds")
 
 
@@ -149,10 +150,12 @@ def cmd_automaton(args: argparse.Namespace) -> int:
     from mas_bdd.automata import GraphvizNotFound, HOAError, from_hoa
 
     try:
-        aut = from_hoa(Path(args.file).read_text(), one_start=True)
+        aut = from_hoa(Path(args.file).read_text(encoding="utf-8"), one_start=True)
         text = _writer(args.format)(aut)
     except OSError as e:
         return _fail(f"{args.file}: {e.strerror}", 2)
+    except UnicodeDecodeError as e:
+        return _fail(f"{args.file}: cannot decode the text as UTF-8 ({e.reason})", 2)
     except (HOAError, GraphvizNotFound) as e:
         return _fail(f"{args.file}: {e}", 2)
     return _emit(text, args.output)

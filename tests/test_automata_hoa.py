@@ -718,10 +718,12 @@ def test_state_marks_are_shared_by_outgoing_edges():
     assert_same_automaton(a1, a2)
     assert a1.acceptance == Acceptance(K.PARITY_MIN_EVEN, 2)
     assert verdicts(a1, [([], [A]), ([], [E]), ([], [A, E])]) == [False, True, True]
-    # Edge marks that agree within each state need no split.
+    # Edge marks stay on the edges, also where they agree within each state; the
+    # state-based form then needs no split.
     same = head + "State: 0\n[0] 0 {1}\n[!0] 0 {1}\n--END--"
     aut = from_hoa(same)
-    assert aut.num_states == 1 and aut.marks == (frozenset({1}),)
+    assert aut.num_states == 1 and aut.edge_marks == ((frozenset({1}),) * 2,)
+    assert aut.state_based().num_states == 1 and aut.state_based().marks == (frozenset({1}),)
 
 
 def tgba_lasso(edges, acceptance, prefix, loop):
@@ -756,12 +758,15 @@ def test_random_transition_based_automata_against_an_oracle(seed):
         lines = []
         for q in range(n):
             lines.append(f"State: {q}")
+            same = frozenset(i for i in range(acc.num_sets) if rng.random() < 0.4)
+            uniform = rng.random() < 0.5  # every edge of q with the marks `same`
             for k in range(4):
                 letter = frozenset(p for i, p in enumerate(aps) if k >> i & 1)
                 if rng.random() < 0.1:
                     continue
                 dst = rng.randrange(n)
-                marks = frozenset(i for i in range(acc.num_sets) if rng.random() < 0.4)
+                marks = same if uniform else frozenset(
+                    i for i in range(acc.num_sets) if rng.random() < 0.4)
                 edges[q][letter] = (dst, marks)
                 cube = "&".join(("" if k >> i & 1 else "!") + str(i) for i in range(2))
                 sig = " {" + " ".join(map(str, sorted(marks))) + "}" if marks else ""
@@ -772,11 +777,15 @@ def test_random_transition_based_automata_against_an_oracle(seed):
             "properties: trans-labels explicit-labels trans-acc", "--BODY--",
             *lines, "--END--"])
         aut = from_hoa(text)
-        assert aut.is_deterministic()
+        split = aut.state_based()  # uniform states keep their marks, the others split
+        assert aut.is_deterministic() and split.is_deterministic()
+        split_all = sum(len({(d, m) for d, m in out.values()}) for out in edges) + 1
+        assert split.num_states <= split_all
         for _ in range(30):
             prefix, loop = random_lasso(rng, aps)
             expected = tgba_lasso(edges, aut.acceptance, prefix, loop)
             assert aut.accepts_lasso(prefix, loop) == expected, (text, prefix, loop)
+            assert split.accepts_lasso(prefix, loop) == expected, (text, prefix, loop)
 
 
 def test_quoted_strings_and_comments():

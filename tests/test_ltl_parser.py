@@ -387,21 +387,37 @@ def test_printed_words_are_read_by_spots_documented_rule_as_meant(f):
 
 
 def test_the_parser_tables_are_cached_and_a_damaged_cache_is_rebuilt(monkeypatch, tmp_path):
+    import os
+
     from mas_bdd.ltl import lalr
 
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     text = "G (a -> F[1..2] b) & (c U d)"
+    built = []
+    real_init = lalr.Lark.__init__
+
+    def counted(self, *args, **kwargs):
+        built.append(1)
+        real_init(self, *args, **kwargs)
+
+    monkeypatch.setattr(lalr.Lark, "__init__", counted)
     try:
         lalr._parser.cache_clear()
         first = parse(text)
         (saved,) = (tmp_path / "mas_bdd").iterdir()
+        assert built == [1] and oct(saved.stat().st_mode & 0o777) == "0o600"
+        lalr._parser.cache_clear()
+        assert parse(text) == first and built == [1]  # loaded, not built
+        with pytest.raises(LTLSyntaxError, match="nested more than"):
+            parse("(" * 200 + "a" + ")" * 200)  # the loaded parser counts levels too
         saved.write_bytes(b"not a pickle")
         lalr._parser.cache_clear()
-        assert parse(text) == first  # rebuilt, and saved again
-        assert saved.stat().st_size > 1000
+        assert parse(text) == first and built == [1, 1]  # rebuilt, and saved again
         lalr._parser.cache_clear()
-        assert parse(text) == first  # loaded from the cache
-        with pytest.raises(LTLSyntaxError, match="nested more than"):
-            parse("(" * 200 + "a" + ")" * 200)
+        assert parse(text) == first and built == [1, 1]
+        os.chmod(saved, 0o666)  # a file others could have written is not loaded
+        lalr._parser.cache_clear()
+        assert parse(text) == first and built == [1, 1, 1]
+        assert sorted(p.name for p in saved.parent.iterdir()) == [saved.name]  # no leftovers
     finally:
         lalr._parser.cache_clear()

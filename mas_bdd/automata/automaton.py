@@ -112,12 +112,18 @@ class Automaton:
         return self.edge_marks is not None
 
     def state_based(self) -> Automaton:
-        """The same language with marks on states: each state split by the marks of the
-        edge entering it (state (q, M) carries M; the initial state carries none), keeping
-        the split states reachable from the initial one. A mark then recurs on a run iff
-        an edge carrying it does. The automaton itself when already state-based."""
+        """The same language with marks on states. A state whose edges all carry the same
+        marks M carries M itself (it is visited exactly when one of its edges is taken);
+        the edges of the other states put their marks on the state they enter, which is
+        split by them (state (q, M) carries M, and q's own marks if it has them; the
+        initial state enters with none). Only split states reachable from the initial one
+        are kept. A mark then recurs on a run iff an edge carrying it does. The automaton
+        itself when already state-based."""
         if self.edge_marks is None:
             return self
+        uniform = [len(set(ms)) <= 1 for ms in self.edge_marks]
+        own = [next(iter(ms), frozenset()) if same else frozenset()
+               for ms, same in zip(self.edge_marks, uniform, strict=True)]
         start = (self.initial, frozenset())
         index = {start: 0}
         nodes = [start]
@@ -127,7 +133,7 @@ class Automaton:
             q, _ = nodes[i]
             out = []
             for (label, dst), m in zip(self.edges[q], self.edge_marks[q], strict=True):
-                key = (dst, m)
+                key = (dst, frozenset() if uniform[q] else m)
                 if key not in index:
                     index[key] = len(nodes)
                     nodes.append(key)
@@ -136,7 +142,7 @@ class Automaton:
             i += 1
         names = None if self.state_names is None else [self.state_names[q] for q, _ in nodes]
         return Automaton(self.aps, self.bdd, len(nodes), 0, edges, self.acceptance,
-                         [m for _, m in nodes], names)
+                         [own[q] | m for q, m in nodes], names)
 
     def edge_based(self) -> Automaton:
         """The same states and language with marks on edges: each edge carries its
@@ -244,7 +250,7 @@ class Automaton:
 
     def is_weak(self) -> bool:
         """All states of each strongly connected component carry the same marks (of the
-        state-based form)."""
+        state-based form); edges whose label no letter satisfies are no transitions."""
         if self.edge_marks is not None:
             return self.state_based().is_weak()
         return all(len({self.marks[q] for q in scc}) == 1 for scc in sccs(self.successor_lists()))
@@ -287,7 +293,8 @@ class Automaton:
         """No run leaves the accepting states and later comes back to them.
 
         Then "infinitely often accepting" is "eventually always accepting", and a game
-        for it needs one attractor to a safety trap instead of nested fixpoints.
+        for it needs one attractor to a safety trap instead of nested fixpoints.  Edges
+        whose label no letter satisfies are no transitions.
         """
         accepting = self.accepting_states()
         succ = self.successor_lists()

@@ -11,11 +11,10 @@ Format: https://adl.github.io/hoaf/ (the `ltl2tgba`/Owl output style). What we r
   then recognised by its meaning (its truth table over the sets visited infinitely often),
   with or without `acc-name:`; a condition outside those kinds raises `HOAError` whose
   `condition` attribute holds the parsed formula;
-- state-based marks (`State: 0 {0}`) and transition-based ones (`[0] 1 {0}`). When the
-  edges leaving some state carry different marks, the automaton keeps its marks on the
-  edges (`Automaton.edge_marks`; `Automaton.state_based()` splits states by the marks of
-  the edge entering them, which games do); otherwise each state carries the marks of its
-  edges;
+- state-based marks (`State: 0 {0}`) and transition-based ones (`[0] 1 {0}`), kept where
+  the file puts them: an automaton with marks on edges has `Automaton.edge_marks` (a
+  state's own marks count for each of its edges then), and `Automaton.state_based()`
+  splits its states by the marks of the edge entering them, which games do;
 - several `Start:` states: a fresh initial state (numbered last) takes the edges of all of
   them, so the language is kept; `is_deterministic()` then tells whether the result is
   still deterministic. Universal branching (`Start: 0&1`, `1&2` as a destination) is
@@ -487,7 +486,7 @@ def _build(reader: _Reader, h: _Header, states: dict[int, _State]) -> Automaton:
     if lie is not None:
         edges = labels = None  # the error must hold no BDD nodes (see _Labels)
         reader.fail(*lie)
-    on_edges = trans_marks and any(len({m for _, _, m in out}) > 1 for out in edges)
+    on_edges = trans_marks  # marks stay where the file put them
     marks = [next(iter({m for _, _, m in out}), own[q]) for q, out in enumerate(edges)]
     named = any(name is not None for name in names)
     initial = h.starts[0].value

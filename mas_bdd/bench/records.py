@@ -6,7 +6,8 @@ how the run ended (status: ok, unrealisable, timeout, out-of-memory, error; the 
 ended in and a message), the seconds of every step and in total, the controller's size
 (allowed state-input pairs), domain (states) and BDD nodes, the size of Ĉ_S (the
 composed system's allowed inputs: pruned by the barriers for the proposed method,
-admissible for the monolithic one), the largest fixpoint iterate
+admissible for the monolithic one), the priority orders a sequential run planned in,
+the largest fixpoint iterate
 (BDD nodes, also for a run stopped at a cap: as last reported) and the peak of the BDD
 manager's live nodes (finished runs; as CUDD counts it, at garbage collections), peak
 resident memory, the

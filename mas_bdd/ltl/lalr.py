@@ -148,45 +148,69 @@ def _bounded(letter: str, low: int, high: int | None, f: Formula) -> Formula:
 
 @cache
 def _parser() -> Lark:
-    """The parser, loaded from the user's cache when a previous run saved it: building
-    lark's LALR tables takes 0.1 s, a noticeable part of a small run's start-up."""
+    """The parser, its tables loaded from the user's cache when a previous run saved them
+    there: building lark's LALR tables takes 0.1 s, a noticeable part of a small run's
+    start-up.  The file's name holds the hash of the grammar and the lark and Python
+    versions; one that does not load (damaged, or another lark's) is built afresh."""
     grammar = resources.files(__package__).joinpath("ltl.lark").read_text(encoding="utf-8")
-    options = {"lexer": _Tokens, "transformer": _ToFormula()}
     saved = _cache_file(grammar)
-    if saved is not None:
+    if saved is not None and _own(saved) and _own(saved.parent):
         try:
             with saved.open("rb") as f:
-                return Lark.load(f, **options)
-        except Exception:  # absent, damaged or from another lark: build it afresh
+                return Lark.__new__(Lark)._load(f, transformer=_ToFormula())
+        except Exception:  # whatever a bad file raises: build the tables afresh
             pass
-    parser = Lark(grammar, parser="lalr", maybe_placeholders=False, **options)
+    parser = Lark(grammar, parser="lalr", lexer=_Tokens, transformer=_ToFormula(),
+                  maybe_placeholders=False)
     if saved is not None:
         _save(parser, saved)
     return parser
 
 
-def _cache_file(grammar: str) -> Path | None:
-    """Where the tables of `grammar` are kept for this lark and Python (None: no home)."""
-    import lark
-
-    try:
-        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    except RuntimeError:  # no home directory to be found
-        return None
-    key = hashlib.sha256(f"{grammar}\0{lark.__version__}\0{sys.version_info[:2]}".encode())
-    return base / "mas_bdd" / f"ltl-parser-{key.hexdigest()[:20]}.pickle"
-
-
 def _save(parser: Lark, path: Path) -> None:
-    """Write the tables beside `path` and rename them into place, so a concurrent run
-    reads the whole file or none; a cache that cannot be written is left out."""
+    """Write the tables under a temporary name beside `path` and rename them into place,
+    so a concurrent run reads the whole file or none; a cache folder that cannot be made
+    or written, or that others could write to, is left out."""
     try:
         path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
-        with tempfile.NamedTemporaryFile("wb", dir=path.parent, delete=False) as f:
-            parser.save(f)
+        if not _own(path.parent):
+            return
+        with tempfile.NamedTemporaryFile("wb", dir=path.parent, suffix=".tmp",
+                                         delete=False) as f:
+            try:
+                parser.save(f)
+            except BaseException:
+                f.close()
+                os.unlink(f.name)
+                raise
         os.replace(f.name, path)
     except OSError:
         pass
+
+
+def _cache_file(grammar: str) -> Path | None:
+    """Where the tables of `grammar` are kept for this lark and Python (None: no absolute
+    cache folder, as XDG's rules ask for, and no home)."""
+    import lark
+
+    base = os.environ.get("XDG_CACHE_HOME", "")
+    if not os.path.isabs(base):
+        try:
+            base = str(Path.home() / ".cache")
+        except RuntimeError:  # no home directory to be found
+            return None
+    key = hashlib.sha256(f"{grammar}\0{lark.__version__}\0{sys.version_info[:2]}".encode())
+    return Path(base) / "mas_bdd" / f"ltl-parser-{key.hexdigest()[:20]}.pickle"
+
+
+def _own(path: Path) -> bool:
+    """Whether only this user can have written `path` (the cache is a pickle: loading a
+    file another user wrote would run their code)."""
+    try:
+        st = path.stat()
+    except OSError:
+        return False
+    return st.st_uid == os.getuid() and not st.st_mode & 0o022
 
 
 def parse(text: str, max_depth: int) -> Formula:

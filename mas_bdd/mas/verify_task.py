@@ -142,7 +142,10 @@ def _cyclic(succ: Successors, scc: set[int]) -> bool:
 
 
 def live_states(automaton: Automaton) -> set[int]:
-    """States with a non-empty language: they reach a cycle the acceptance accepts."""
+    """States with a non-empty language: they reach a cycle the acceptance accepts
+    (state-based acceptance, as games have it)."""
+    if automaton.transition_based:
+        raise ValueError("live_states reads marks on states; use state_based() first")
     succ = automaton.successor_lists()
     acc = automaton.acceptance
     good: set[int] = set()

@@ -62,7 +62,9 @@ def first_states(ctx: Context, automaton: Any, q: IntVar, atoms: Mapping[str, At
 def good_states(automaton: Any) -> set[int]:
     """Automaton states whose colour is even: the accepting states of a Büchi automaton,
     the states a parity automaton accepts on when they recur, and the states in every set
-    of a generalized Büchi automaton (reported as reached)."""
+    of a generalized Büchi automaton (reported as reached); state-based automata only."""
+    if automaton.transition_based:
+        raise ValueError("good_states reads marks on states; use state_based() first")
     acc = automaton.acceptance
     if acc.kind is AcceptanceKind.GENERALIZED_BUCHI:
         return {q for q, m in enumerate(automaton.marks) if len(m) == acc.num_sets}
@@ -132,6 +134,9 @@ class ProductAgent:
             raise ValueError(f"no predicate for atomic propositions {missing}")
         if q.card != automaton.num_states:
             raise ValueError("automaton-state variable does not match the automaton")
+        if automaton.transition_based:
+            raise ValueError("the product reads acceptance on automaton states; make the "
+                             "automaton state-based first (for_games or state_based())")
         post_atoms = {a: (ctx.prime(must, model.x), ctx.prime(may, model.x))
                       for a, (must, may) in atoms.items()}
         q_post = ctx.post(q)

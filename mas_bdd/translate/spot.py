@@ -4,8 +4,9 @@
 Spot's parser; atoms that Spot would misread, such as `Fa`, `U` or `xor`, are
 double-quoted with `\\` escapes, which Spot's lexer undoes), so the formula goes to Spot
 as text. Spot is asked for a deterministic, complete parity automaton with state-based
-acceptance. For Spot "deterministic" is only a preference, so the result is checked, and
-an automaton that is not deterministic and complete is refused, not passed on.
+acceptance (transition-based when asked). For Spot "deterministic" is only a preference,
+so the result is checked, and an automaton that is not deterministic and complete is
+refused, not passed on.
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ def translate_spot(f: Formula, transition_based: bool = False) -> Automaton:
             "use backend='native'"
         ) from e
     try:
-        options = SPOT_OPTIONS[:-1] if transition_based else SPOT_OPTIONS
+        options = tuple(o for o in SPOT_OPTIONS if not (transition_based and o == "sbacc"))
         aut = spot.translate(str(f), *options)
         if not spot.is_deterministic(aut):
             raise TranslationError(_not_deterministic(f))
