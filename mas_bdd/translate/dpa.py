@@ -286,12 +286,12 @@ class _Builder:
         i = 0
         while i < len(self.masters):
             out = []
-            for li in range(self.nletters):
-                d = e.step(self.masters[i], li)
-                if d not in index:
-                    index[d] = len(self.masters)
+            for d in e.row(self.masters[i]):
+                k = index.get(d)
+                if k is None:
+                    k = index[d] = len(self.masters)
                     self.masters.append(d)
-                out.append(index[d])
+                out.append(k)
             self.master_succ.append(out)
             i += 1
         self.cyclic = [False] * len(self.masters)
@@ -318,10 +318,20 @@ class _Builder:
         hash)."""
         row = self._comp_next[k]
         if row is None:
-            row = self._comp_next[k] = [
-                -1 if c2 < 0 else 2 * c2 + accepting
-                for c2, accepting in (self._step_component(self.comps[k], li)
-                                      for li in range(self.nletters))]
+            c, e = self.comps[k], self.engine
+            # the step reads the letter through the atoms of these obligations only
+            mask = e.mask(c.safety) | e.mask(c.pending)
+            for u in c.monitors:
+                mask |= e.mask(u)
+            seen: dict[int, int] = {}
+            row = []
+            for li in range(self.nletters):
+                code = seen.get(li & mask)
+                if code is None:
+                    c2, accepting = self._step_component(c, li & mask)
+                    code = seen[li & mask] = -1 if c2 < 0 else 2 * c2 + accepting
+                row.append(code)
+            self._comp_next[k] = row
         return row
 
     def _step_component(self, c: Component, li: int) -> tuple[int, bool]:

@@ -80,6 +80,10 @@ class AfEngine:
         self._af: dict[tuple[Formula, int], Any] = {}
         self._step: dict[tuple[Any, int], Any] = {}
         self._names: dict[Any, Formula] = {}
+        self._bit = {p: 1 << k for k, p in enumerate(self.aps)}
+        self._now: dict[Formula, int] = {}
+        self._mask: dict[Any, int] = {}
+        self._rows: dict[Any, list[Any]] = {}
 
     # -- encoding --------------------------------------------------------------------
     def dual(self, f: Formula) -> Formula:
@@ -203,10 +207,57 @@ class AfEngine:
             memo[w] = r
         return r
 
+    # -- letter masks ------------------------------------------------------------------
+    def now(self, f: Formula) -> int:
+        """The bit set (bit k: `aps[k]`) of the atoms that occur in f outside every X: af(f,
+        σ) depends on σ through these only."""
+        got = self._now.get(f)
+        if got is None:
+            if f.op is Op.AP:
+                got = self._bit[f.name]
+            elif f.op is Op.X:
+                got = 0
+            else:
+                got = 0
+                for a in f.args:
+                    got |= self.now(a)
+            self._now[f] = got
+        return got
+
+    def mask(self, u: Any) -> int:
+        """The bit set of the atoms whose value the step of the obligation u reads: step(u,
+        li) = step(u, li & mask(u)) (letters are numbered by their bits, `letters`)."""
+        got = self._mask.get(u)
+        if got is None:
+            got = 0
+            for v in self.mgr.support(u):
+                got |= self.now(self.atom_of[v])
+            self._mask[u] = got
+        return got
+
+    def row(self, u: Any) -> list[Any]:
+        """step(u, li) for every letter li, each distinct step computed once."""
+        got = self._rows.get(u)
+        if got is None:
+            m = self.mask(u)
+            if m == 0:
+                got = [self.step(u, 0)] * len(self.letters)
+            else:
+                seen: dict[int, Any] = {}
+                got = []
+                for li in range(len(self.letters)):
+                    k = li & m
+                    r = seen.get(k)
+                    if r is None:
+                        r = seen[k] = self.step(u, k)
+                    got.append(r)
+            self._rows[u] = got
+        return got
+
     # -- the after function ------------------------------------------------------------
     def af_formula(self, f: Formula, li: int) -> Any:
         """af(f, letter li) as a BDD over temporal atoms."""
-        key = (f, li)
+        key = (f, li & self.now(f))
         u = self._af.get(key)
         if u is None:
             u = self._compute(f, li)
@@ -238,7 +289,7 @@ class AfEngine:
 
     def step(self, u: Any, li: int) -> Any:
         """af(u, letter li) for an obligation u."""
-        key = (u, li)
+        key = (u, li & self.mask(u))
         r = self._step.get(key)
         if r is None:
             support = self.mgr.support(u)
