@@ -78,6 +78,11 @@ times N states to finish; the smaller reduced automaton is kept."""
 
 _NO_EVENT = 1_000_001  # odd, above every position-based colour
 
+_Shared = tuple[AfEngine, Jumps]
+"""The af engine and the jumps of one `translate_dpa` call: both are caches of functions of
+formulas and obligations only, so the sides of a race and the factors of a product share
+them (a master state reached by two constructions has its jumps computed once)."""
+
 
 def translate_dpa(formula: Formula, max_states: int = MAX_STATES,
                   transition_based: bool = False) -> Automaton:
@@ -98,14 +103,16 @@ def translate_dpa(formula: Formula, max_states: int = MAX_STATES,
     TranslationError if both sides exceed `max_states` DPA states.
     """
     aps = tuple(sorted(formula.atoms()))
-    got = _explicit(simplify(nnf(formula, keep_xor=True)), aps, max_states, transition_based)
+    engine = AfEngine(aps)  # one for all the constructions below: they share its caches
+    got = _explicit(simplify(nnf(formula, keep_xor=True)), (engine, Jumps(engine)),
+                    max_states, transition_based)
     if got is None:
         raise TranslationError(f"the DPA construction exceeded {max_states} states")
     succ, colour, names = got
     return _automaton(aps, succ, colour, [str(n) for n in names], transition_based)
 
 
-def _explicit(g: Formula, aps: tuple[str, ...], max_states: int, edges: bool
+def _explicit(g: Formula, shared: _Shared, max_states: int, edges: bool
               ) -> Explicit | None:
     """The reduced explicit automaton of the NNF formula g over the letters of `aps`,
     transition-based if `edges` else state-based (every edge of a state has its colour),
@@ -113,7 +120,7 @@ def _explicit(g: Formula, aps: tuple[str, ...], max_states: int, edges: bool
     product = None
     g = _distributed(g)
     if g.op is Op.AND or g.op is Op.OR:
-        factors = [_explicit(h, aps, max_states, edges) for h in _operands(g, g.op)]
+        factors = [_explicit(h, shared, max_states, edges) for h in _operands(g, g.op)]
         if all(f is not None for f in factors):
             combine = conjunction if g.op is Op.AND else disjunction
             join = _joined(conj if g.op is Op.AND else disj)
@@ -122,9 +129,9 @@ def _explicit(g: Formula, aps: tuple[str, ...], max_states: int, edges: bool
             raw = combine(parts, max_states, join)  # type: ignore[arg-type]
             product = None if raw is None else _form(*raw, edges)
     if product is not None:
-        whole = _race(g, aps, min(max_states, RIVAL_FACTOR * len(product[0])), edges)
+        whole = _race(g, shared, min(max_states, RIVAL_FACTOR * len(product[0])), edges)
         return product if whole is None else min((whole, product), key=_size)
-    return _race(g, aps, max_states, edges)
+    return _race(g, shared, max_states, edges)
 
 
 def _distributed(g: Formula) -> Formula:
@@ -190,11 +197,11 @@ def _size(a: Explicit) -> tuple[int, int]:
     return len(a[0]), len({c for row in a[1] for c in row})
 
 
-def _race(g: Formula, aps: tuple[str, ...], max_states: int, edges: bool
+def _race(g: Formula, shared: _Shared, max_states: int, edges: bool
           ) -> Explicit | None:
     """The construction on g and on its negation side by side (see `translate_dpa`); None
     if both exceed `max_states` DPA states."""
-    sides = [_Builder(simplify(nnf(f, keep_xor=True)), aps) for f in (g, neg(g))]
+    sides = [_Builder(simplify(nnf(f, keep_xor=True)), *shared) for f in (g, neg(g))]
     limit = min(FIRST_ROUND, max_states)
     while not any(b.expand(limit) for b in sides):
         if limit == max_states:
@@ -250,9 +257,9 @@ class _Builder:
     state is a tuple of such numbers, so stepping and comparing states handles small ints.
     """
 
-    def __init__(self, g: Formula, aps: tuple[str, ...]) -> None:
-        self.engine = AfEngine(aps)
-        self.jumps = Jumps(self.engine)
+    def __init__(self, g: Formula, engine: AfEngine, jumps: Jumps) -> None:
+        self.engine = engine  # shared by the constructions of one formula (pure caches)
+        self.jumps = jumps
         self.nletters = len(self.engine.letters)
         self._master_automaton(self.engine.encode(g))
         self.comps: list[Component] = []

@@ -238,6 +238,8 @@ class AfEngine:
     def row(self, u: Any) -> list[Any]:
         """step(u, li) for every letter li, each distinct step computed once."""
         got = self._rows.get(u)
+        if got is None and ~u in self._rows:  # af commutes with negation
+            got = self._rows[u] = [~r for r in self._rows[~u]]
         if got is None:
             m = self.mask(u)
             if m == 0:
