@@ -146,6 +146,9 @@ class Jumps:
         self._nu: dict[tuple[Formula, frozenset[Formula]], Any] = {}
         self._gnu: dict[tuple[Formula, frozenset[Formula]], Any] = {}
         self._fmu: dict[tuple[Formula, frozenset[Formula]], Any] = {}
+        self._mu_index: dict[Formula, int] = {}
+        self._rel_bits: dict[Formula, int] = {}
+        self._nu_bits: dict[tuple[Formula, int], Any] = {}  # (t, X ∩ relevant as bits)
         self._by_x: dict[frozenset[Formula], list[tuple[tuple[Any, ...], Any]]] = {}
 
     def _key(self, t: Formula) -> str:
@@ -159,6 +162,19 @@ class Jumps:
         if s is None:
             s = self._sf[t] = frozenset(closure(t, self.e.dual))
         return s
+
+    def _mu_bits(self, mus: list[Formula]) -> list[int]:
+        """A bit of its own for each μ-formula, the same in every master state."""
+        index = self._mu_index
+        return [1 << index.setdefault(g, len(index)) for g in mus]
+
+    def _relevant_bits(self, t: Formula) -> int:
+        """The bits (`_mu_bits`) of the μ-formulas among t's subformulas."""
+        got = self._rel_bits.get(t)
+        if got is None:
+            mus = [g for g in self._subformulas(t) if g.op in MU]
+            got = self._rel_bits[t] = sum(self._mu_bits(mus))
+        return got
 
     def _relevant(self, t: Formula, xs: Iterable[Formula]) -> frozenset[Formula]:
         return frozenset(xs) & self._subformulas(t)
@@ -197,14 +213,26 @@ class Jumps:
         e = self.e
         if m == e.false:
             return ()
+        literals = e.literals(m)
         universe: set[Formula] = set()
-        for t in e.literals(m):
+        for t in literals:
             universe |= self._subformulas(t)
         mus = sorted((g for g in universe if g.op in MU), key=self._key)
+        # X as a bit set (`_mu_bits`); t[X]ν depends on X through relevant[t] only
+        relevant = {t: self._relevant_bits(t) for t in literals}
+        images = self._nu_bits
         found: dict[tuple, Any] = {}  # tail -> safety (disjunction of all safeties)
         order: list[tuple] = []
-        for xs in _subsets(mus):
-            base = e.substitute(m, lambda t, xs=xs: self._nu_atom(t, xs))
+        for bits, xs in _subset_bits(mus, self._mu_bits(mus)):
+
+            def image(t: Formula, bits: int = bits, xs: frozenset[Formula] = xs) -> Any:
+                key = (t, bits & relevant[t])
+                u = images.get(key)
+                if u is None:
+                    u = images[key] = self._nu_atom(t, xs)
+                return u
+
+            base = e.substitute(m, image)
             if base == e.false:
                 continue
             for monitors, guard in self._guesses(xs):
@@ -223,8 +251,10 @@ class Jumps:
         comps = [Component(found[t], *t) for t in order]
         kept = []
         for i, c in enumerate(comps):  # drop components another one subsumes
-            if not any(j != i and includes(e, d, c) and (not includes(e, c, d) or j < i)
-                       for j, d in enumerate(comps)):
+            for j, d in enumerate(comps):
+                if j != i and includes(e, d, c) and (j < i or not includes(e, c, d)):
+                    break
+            else:
                 kept.append(c)
         return tuple(kept)
 
@@ -272,8 +302,24 @@ def includes(e: AfEngine, d: Component, c: Component) -> bool:
     """Whether d accepts every word that c accepts (see `dpa._Builder._covered`): c's safety
     obligation implies d's, and each monitor of d is implied by one of c's (if μ implies μ',
     GF μ implies GF μ'), as `AfEngine.implies` tells."""
-    return e.implies(c.safety, d.safety) and all(
-        any(e.implies(cm, dm) for cm in c.monitors) for dm in d.monitors)
+    implies = e.implies
+    if not implies(c.safety, d.safety):
+        return False
+    for dm in d.monitors:
+        for cm in c.monitors:
+            if implies(cm, dm):
+                break
+        else:
+            return False
+    return True
+
+
+def _subset_bits(items: list[Formula], bits: list[int]):
+    """The subsets of `items` in the order of `_subsets`, each with the union of its
+    items' `bits`."""
+    for k in range(len(items) + 1):
+        for c in combinations(range(len(items)), k):
+            yield sum(bits[i] for i in c), frozenset(items[i] for i in c)
 
 
 def _subsets(items: list[Formula]):
