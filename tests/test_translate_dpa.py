@@ -6,7 +6,7 @@ import pytest
 from seeds import fresh
 
 from mas_bdd.automata import AcceptanceKind
-from mas_bdd.ltl import Op, holds_on_lasso, neg, parse, random_formula
+from mas_bdd.ltl import Op, holds_on_lasso, neg, nnf, parse, random_formula, simplify
 from mas_bdd.translate.dpa import translate_dpa
 from mas_bdd.translate.dpa_af import AfEngine
 from mas_bdd.translate.dpa_reduce import reduce_colours
@@ -155,3 +155,23 @@ def test_operators_all_covered():
         for _ in range(5):
             f = random_formula(rng, 9, ATOMS[:3], ops)
             check_against_semantics(f, rng, ATOMS[:3], lassos=10)
+
+
+def test_symbolic_steps_equal_letter_by_letter_steps():
+    """`AfEngine.row` (one substitution with the letter symbolic, read off the BDD) equals
+    substituting af(t, letter) letter by letter (`step_explicit`), on random obligations
+    and their successors, also when only some atoms occur (letter variables skipped)."""
+    rng = random.Random(fresh(16))
+    for _ in range(60):
+        atoms = ATOMS[:rng.randint(1, 4)]
+        f = nnf(random_formula(rng, rng.randint(3, 12), atoms), keep_xor=True)
+        e = AfEngine(ATOMS)
+        todo, seen = [e.encode(simplify(f))], set()
+        while todo and len(seen) < 30:
+            u = todo.pop()
+            if u in seen:
+                continue
+            seen.add(u)
+            row = e.row(u)
+            assert row == [e.step_explicit(u, li) for li in range(len(e.letters))], f
+            todo.extend(row)

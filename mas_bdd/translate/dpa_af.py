@@ -68,8 +68,13 @@ class AfEngine:
         self.letters = [
             frozenset(p for k, p in enumerate(self.aps) if (i >> k) & 1) for i in range(2**n)
         ]
-        self.mgr = new_manager()
+        # The letter variables first (top levels; temporal atoms are declared below them as
+        # they appear, and the manager never reorders): a symbolic step's letter part is
+        # then the top of its BDD, and its successors are the nodes below (`row`).
+        self._letter_index = {f"l{k}": k for k in range(n)}
+        self.mgr = new_manager(self._letter_index)
         self.true, self.false = self.mgr.true, self.mgr.false
+        self._sym: dict[Formula, Any] = {}
         self.atom_of: dict[str, Formula] = {}
         self._var_of: dict[Formula, str] = {}
         self._nnf: dict[tuple[Formula, bool], Formula] = {}
@@ -236,25 +241,71 @@ class AfEngine:
         return got
 
     def row(self, u: Any) -> list[Any]:
-        """step(u, li) for every letter li, each distinct step computed once."""
+        """af(u, letter li) for every letter li, from one symbolic step: u with each
+        temporal atom t replaced by af(t) over letter variables (`af_symbolic`); the
+        letter variables are on top, so the successor on a letter is the first node below
+        them on the letter's path (equal to `step_explicit`, which substitutes per letter)."""
         got = self._rows.get(u)
         if got is None and ~u in self._rows:  # af commutes with negation
             got = self._rows[u] = [~r for r in self._rows[~u]]
         if got is None:
-            m = self.mask(u)
-            if m == 0:
-                got = [self.step(u, 0)] * len(self.letters)
-            else:
-                seen: dict[int, Any] = {}
-                got = []
-                for li in range(len(self.letters)):
-                    k = li & m
-                    r = seen.get(k)
-                    if r is None:
-                        r = seen[k] = self.step(u, k)
-                    got.append(r)
+            support = self.mgr.support(u)
+            w = self.mgr.let({v: self.af_symbolic(self.atom_of[v]) for v in support}, u
+                             ) if support else u
+            got = [w] * len(self.letters)
+            self._fill(w, 0, 0, got)
             self._rows[u] = got
         return got
+
+    def _fill(self, w: Any, k: int, base: int, row: list[Any]) -> None:
+        """row[li] for the letters li whose bits below k are `base`: the node w reached
+        after deciding letter variables 0..k-1, read down the rest."""
+        n = len(self.aps)
+        while k < n:
+            if w == self.true or w == self.false:
+                break
+            level = self._letter_index.get(w.var)
+            if level is None:  # below the letter variables: w is the successor
+                break
+            if level > k:  # letter variable k is not read on this path
+                self._fill(w, k + 1, base | 1 << k, row)
+                k += 1
+                continue
+            hi, lo = (~w.high, ~w.low) if w.negated else (w.high, w.low)
+            self._fill(hi, k + 1, base | 1 << k, row)
+            w, k = lo, k + 1
+        for rest in range(1 << (n - k)):
+            row[base | rest << k] = w
+
+    def af_symbolic(self, f: Formula) -> Any:
+        """af(f, σ) with the letter σ symbolic: a BDD over letter variables (`l<k>` for
+        `aps[k]`) and temporal atoms."""
+        u = self._sym.get(f)
+        if u is None:
+            op, args = f.op, f.args
+            if op is Op.TRUE or op is Op.FALSE:
+                u = self.true if op is Op.TRUE else self.false
+            elif op is Op.AP:
+                u = self.mgr.var(f"l{self.aps.index(f.name)}")
+            elif op is Op.NOT:
+                u = ~self.af_symbolic(args[0])
+            elif op is Op.X:
+                u = self.encode(args[0])
+            elif op is Op.F or op is Op.G:
+                now, again = self.af_symbolic(args[0]), self.encode(f)
+                u = now | again if op is Op.F else now & again
+            else:
+                a, b = self.af_symbolic(args[0]), self.af_symbolic(args[1])
+                if op in _BOOLEAN:
+                    u = self._boolean(op, a, b)
+                elif op is Op.U or op is Op.W:
+                    u = b | (a & self.encode(f))
+                elif op is Op.R or op is Op.M:
+                    u = b & (a | self.encode(f))
+                else:
+                    raise ValueError(f"`{f}` is not in negation normal form")
+            self._sym[f] = u
+        return u
 
     # -- the after function ------------------------------------------------------------
     def af_formula(self, f: Formula, li: int) -> Any:
@@ -290,7 +341,12 @@ class AfEngine:
         raise ValueError(f"`{f}` is not in negation normal form")
 
     def step(self, u: Any, li: int) -> Any:
-        """af(u, letter li) for an obligation u."""
+        """af(u, letter li) for an obligation u (`row`)."""
+        return self.row(u)[li]
+
+    def step_explicit(self, u: Any, li: int) -> Any:
+        """af(u, letter li), substituting af(t, li) for each temporal atom t of u (the
+        reference for `row`)."""
         key = (u, li & self.mask(u))
         r = self._step.get(key)
         if r is None:
