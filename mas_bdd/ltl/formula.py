@@ -82,9 +82,11 @@ class Formula:
     def __new__(cls, op: Op, args: tuple[Formula, ...] = (), name: str = "") -> Formula:
         args = tuple(args)
         key = (op, name, *map(id, args))  # ids of live nodes: the node keeps its args alive
-        got = _TABLE.get(key)
-        if got is not None:
-            return got
+        ref = _REFS.get(key)  # the table's own dict: WeakValueDictionary.get is Python code
+        if ref is not None:
+            got = ref()
+            if got is not None:
+                return got
         if len(args) != _ARITY[op]:
             raise _arity_error(op, args)
         for a in args:  # a loop: much cheaper than all() over a generator for <= 2 args
@@ -96,9 +98,16 @@ class Formula:
         _set(self, "op", op)
         _set(self, "args", args)
         _set(self, "name", name)
-        _set(self, "_hash", hash((op, name, *(a._hash for a in args))))
+        _set(self, "_hash", hash((op, name, *[a._hash for a in args])))
         with _LOCK:  # two threads building the same node keep one
-            return _TABLE.setdefault(key, self)
+            ref = _REFS.get(key)
+            if ref is not None:
+                got = ref()
+                if got is not None:
+                    return got
+            # what `_TABLE[key] = self` stores, without its Python-level frames
+            _REFS[key] = weakref.KeyedRef(self, _TABLE._remove, key)
+            return self
 
     def __setattr__(self, key: str, value: object) -> None:
         raise AttributeError("Formula is immutable")
@@ -151,6 +160,7 @@ class Formula:
 
 
 _TABLE: weakref.WeakValueDictionary = weakref.WeakValueDictionary()
+_REFS = _TABLE.data  # key -> weak reference, read directly on the hot path of Formula()
 _LOCK = threading.Lock()
 
 
