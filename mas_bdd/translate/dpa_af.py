@@ -155,7 +155,7 @@ class AfEngine:
             return False
         return self.implies(self.encode(fu.args[0]), self.encode(fv.args[0]))
 
-    def _polarities(self, u: Any) -> dict[str, tuple[bool, bool]]:
+    def polarities(self, u: Any) -> dict[str, tuple[bool, bool]]:
         """Per variable of u: whether u depends on it positively, and negatively."""
         got = self._polarity.get(u)
         if got is None:
@@ -171,7 +171,7 @@ class AfEngine:
         each temporal atom it depends on positively, the dual of each it depends on
         negatively."""
         out = []
-        for v, (positive, negative) in self._polarities(u).items():
+        for v, (positive, negative) in self.polarities(u).items():
             if positive:
                 out.append(self.atom_of[v])
             if negative:
@@ -185,7 +185,7 @@ class AfEngine:
         Where u is monotone or antitone in every variable, that is one composition
         (v := image(t), or v := !image(dual t)); otherwise the expansion is walked.
         """
-        polarities = self._polarities(u)
+        polarities = self.polarities(u)
         if not polarities:
             return u
         if not any(p and n for p, n in polarities.values()):
@@ -366,9 +366,10 @@ class AfEngine:
             return TRUE if u == self.true else FALSE
         f = self._names.get(u)
         if f is None:
-            v = min(self.mgr.support(u), key=lambda name: int(name[1:]))
-            atom = self.atom_of[v]
-            hi, lo = self.mgr.let({v: True}, u), self.mgr.let({v: False}, u)
+            # the top variable: atoms are declared in the order of their numbers and the
+            # manager never reorders, so it is the least-numbered one u depends on
+            atom = self.atom_of[u.var]
+            hi, lo = (~u.high, ~u.low) if u.negated else (u.high, u.low)
             high, low = self.to_formula(hi), self.to_formula(lo)
             if lo & ~hi == self.false:
                 f = simplify(disj(low, conj(atom, high)))

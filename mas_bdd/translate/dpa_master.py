@@ -223,6 +223,12 @@ class Jumps:
         images = self._nu_bits
         found: dict[tuple, Any] = {}  # tail -> safety (disjunction of all safeties)
         order: list[tuple] = []
+        # m monotone or antitone in each variable (the usual case): m[X]ν is one
+        # composition, v := t[X]ν for the literal t of v (`AfEngine.substitute`)
+        polarities = e.polarities(m)
+        plain = None if any(p and n for p, n in polarities.values()) else [
+            (v, e.atom_of[v], True) if p else (v, e.dual(e.atom_of[v]), False)
+            for v, (p, _) in polarities.items()]
         for bits, xs in _subset_bits(mus, self._mu_bits(mus)):
 
             def image(t: Formula, bits: int = bits, xs: frozenset[Formula] = xs) -> Any:
@@ -232,7 +238,13 @@ class Jumps:
                     u = images[key] = self._nu_atom(t, xs)
                 return u
 
-            base = e.substitute(m, image)
+            if plain is None:
+                base = e.substitute(m, image)
+            elif plain:
+                base = e.mgr.let({v: image(t) if positive else ~image(t)
+                                  for v, t, positive in plain}, m)
+            else:
+                base = m
             if base == e.false:
                 continue
             for monitors, guard in self._guesses(xs):
