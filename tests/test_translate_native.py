@@ -225,3 +225,29 @@ def test_examples_are_minimal(text):
 def test_transient_states_merge_with_equivalent_ones():
     # `a R G a` is transient here but equivalent to `G a`, which lies on a cycle.
     assert translate("X X (a R G a)").num_states == translate("X X G a").num_states == 4
+
+
+def test_minimize_rows_equal_label_minterms():
+    """`minimize._rows` (a walk down each label) puts each destination on exactly the
+    letters of its label's minterms, on random progression structures."""
+    from mas_bdd.automata import new_manager
+    from mas_bdd.ltl import is_safety_cosafety_combination, nnf, simplify
+    from mas_bdd.translate.minimize import _rows
+    from mas_bdd.translate.progression import explore
+
+    rng = random.Random(fresh(1601))
+    done = 0
+    while done < 40:
+        f = random_formula(rng, rng.randint(3, 12), ("a", "b", "c", "d"))
+        g = simplify(nnf(f))
+        aps = tuple(sorted(f.atoms()))
+        if not aps or not is_safety_cosafety_combination(g):
+            continue
+        s = explore(g, aps, new_manager(aps))
+        names = sorted(aps)
+        for out, row in zip(s.edges, _rows(s), strict=True):
+            for d, label in out.items():
+                for letter in label.bdd.pick_iter(label, care_vars=names):
+                    li = sum(1 << k for k, v in enumerate(names) if letter[v])
+                    assert row[li] == d, f
+        done += 1

@@ -72,7 +72,7 @@ class AfEngine:
         # they appear, and the manager never reorders): a symbolic step's letter part is
         # then the top of its BDD, and its successors are the nodes below (`row`).
         self._letter_index = {f"l{k}": k for k in range(n)}
-        self.mgr = new_manager(self._letter_index)
+        self.mgr = new_manager(self._letter_index, scratch=True)
         self.true, self.false = self.mgr.true, self.mgr.false
         self._sym: dict[Formula, Any] = {}
         self.atom_of: dict[str, Formula] = {}

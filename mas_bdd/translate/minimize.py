@@ -84,12 +84,32 @@ def _rows(s: Structure) -> list[list[int]] | None:
     names = sorted(bdd.vars)
     if 2 ** len(names) > MAX_LETTERS:
         return None
-    bit = {v: 1 << k for k, v in enumerate(names)}
+    # letter bit k is names[k]; walk the labels level by level (`_fill`)
+    levels = sorted(names, key=bdd.level_of_var)
+    order = [(v, 1 << names.index(v)) for v in levels]
     rows = []
     for out in s.edges:
         row = [0] * 2 ** len(names)
         for d, label in out.items():
-            for letter in bdd.pick_iter(label, care_vars=names):
-                row[sum(bit[v] for v, value in letter.items() if value)] = d
+            _fill(bdd, label, order, 0, 0, d, row)
         rows.append(row)
     return rows
+
+
+def _fill(bdd: Any, u: Any, order: list[tuple[str, int]], k: int, base: int, d: int,
+          row: list[int]) -> None:
+    """row[letter] = d for the letters in the label u whose variables above `order[k]`
+    are set as in `base` (what enumerating u's minterms over all variables gives)."""
+    if u == bdd.false:
+        return
+    if k == len(order):
+        row[base] = d
+        return
+    var, bit = order[k]
+    if u == bdd.true or u.var != var:  # u does not read this variable
+        _fill(bdd, u, order, k + 1, base, d, row)
+        _fill(bdd, u, order, k + 1, base | bit, d, row)
+        return
+    hi, lo = (~u.high, ~u.low) if u.negated else (u.high, u.low)
+    _fill(bdd, lo, order, k + 1, base, d, row)
+    _fill(bdd, hi, order, k + 1, base | bit, d, row)

@@ -43,7 +43,7 @@ class _Progression:
     """Encodes formulas over temporal atoms (state variables) and letters (letter variables)."""
 
     def __init__(self, aps: Sequence[str]) -> None:
-        self.mgr = new_manager()
+        self.mgr = new_manager(scratch=True)
         self.letter = {p: f"l{i}" for i, p in enumerate(aps)}
         self.mgr.declare(*self.letter.values())
         self.atom_of: dict[str, Formula] = {}
