@@ -83,40 +83,72 @@ def closure(f: Formula, dual: Dual) -> set[Formula]:
     return out
 
 
-def nu_of(f: Formula, xs: frozenset[Formula], dual: Dual) -> Formula:
-    """f[X]ν (unsimplified), of f's negation normal form as in `closure`."""
-    op = f.op
+def nu_of(f: Formula, xs: frozenset[Formula], dual: Dual,
+          memo: dict[tuple[Formula, frozenset[Formula]], Formula] | None = None) -> Formula:
+    """f[X]ν (unsimplified), of f's negation normal form as in `closure`; `memo` (keyed by
+    subformula and xs) may be shared between calls with the same `dual`."""
     if not f.args:
         return f
+    if memo is None:
+        memo = {}
+    key = (f, xs)
+    got = memo.get(key)
+    if got is None:
+        got = memo[key] = _nu(f, xs, dual, memo)
+    return got
+
+
+def _nu(f: Formula, xs: frozenset[Formula], dual: Dual, memo: dict) -> Formula:
+    op = f.op
     if op is Op.NOT:
-        return f if f.args[0].op is Op.AP else nu_of(dual(f.args[0]), xs, dual)
+        return f if f.args[0].op is Op.AP else nu_of(dual(f.args[0]), xs, dual, memo)
     if op is Op.XOR or op is Op.EQUIV:
-        return nu_of(_expand(f, dual), xs, dual)
+        return nu_of(_expand(f, dual), xs, dual, memo)
     if op in MU:
         if f not in xs:
             return FALSE
         if op is Op.F:
             return TRUE
-        return Formula(_WEAK[op], tuple(nu_of(a, xs, dual) for a in f.args))
-    return Formula(op, tuple(nu_of(a, xs, dual) for a in f.args))
+        return Formula(_WEAK[op], tuple(nu_of(a, xs, dual, memo) for a in f.args))
+    return _rebuilt(f, tuple(nu_of(a, xs, dual, memo) for a in f.args))
 
 
-def mu_of(f: Formula, ys: frozenset[Formula], dual: Dual) -> Formula:
-    """f[Y]μ (unsimplified), of f's negation normal form as in `closure`."""
-    op = f.op
+def mu_of(f: Formula, ys: frozenset[Formula], dual: Dual,
+          memo: dict[tuple[Formula, frozenset[Formula]], Formula] | None = None) -> Formula:
+    """f[Y]μ (unsimplified), of f's negation normal form as in `closure`; `memo` as for
+    `nu_of`."""
     if not f.args:
         return f
+    if memo is None:
+        memo = {}
+    key = (f, ys)
+    got = memo.get(key)
+    if got is None:
+        got = memo[key] = _mu(f, ys, dual, memo)
+    return got
+
+
+def _mu(f: Formula, ys: frozenset[Formula], dual: Dual, memo: dict) -> Formula:
+    op = f.op
     if op is Op.NOT:
-        return f if f.args[0].op is Op.AP else mu_of(dual(f.args[0]), ys, dual)
+        return f if f.args[0].op is Op.AP else mu_of(dual(f.args[0]), ys, dual, memo)
     if op is Op.XOR or op is Op.EQUIV:
-        return mu_of(_expand(f, dual), ys, dual)
+        return mu_of(_expand(f, dual), ys, dual, memo)
     if op in NU:
         if f in ys:
             return TRUE
         if op is Op.G:
             return FALSE
-        return Formula(_STRONG[op], tuple(mu_of(a, ys, dual) for a in f.args))
-    return Formula(op, tuple(mu_of(a, ys, dual) for a in f.args))
+        return Formula(_STRONG[op], tuple(mu_of(a, ys, dual, memo) for a in f.args))
+    return _rebuilt(f, tuple(mu_of(a, ys, dual, memo) for a in f.args))
+
+
+def _rebuilt(f: Formula, args: tuple[Formula, ...]) -> Formula:
+    """f with these arguments (f itself when they are its own: nodes are hash-consed)."""
+    for a, b in zip(args, f.args, strict=True):
+        if a is not b:
+            return Formula(f.op, args)
+    return f
 
 
 @dataclass(frozen=True)
@@ -147,6 +179,8 @@ class Jumps:
         self._gnu: dict[tuple[Formula, frozenset[Formula]], Any] = {}
         self._fmu: dict[tuple[Formula, frozenset[Formula]], Any] = {}
         self._mu_index: dict[Formula, int] = {}
+        self._nu_memo: dict[tuple[Formula, frozenset[Formula]], Formula] = {}
+        self._mu_memo: dict[tuple[Formula, frozenset[Formula]], Formula] = {}
         self._rel_bits: dict[Formula, int] = {}
         self._nu_bits: dict[tuple[Formula, int], Any] = {}  # (t, X ∩ relevant as bits)
         self._by_x: dict[frozenset[Formula], list[tuple[tuple[Any, ...], Any]]] = {}
@@ -183,7 +217,8 @@ class Jumps:
         key = (t, self._relevant(t, xs))
         u = self._nu.get(key)
         if u is None:
-            u = self._nu[key] = self.e.encode(simplify(nu_of(t, key[1], self.e.dual)))
+            u = self._nu[key] = self.e.encode(
+                simplify(nu_of(t, key[1], self.e.dual, self._nu_memo)))
         return u
 
     def _g_nu(self, psi: Formula, xs: frozenset[Formula]) -> Any:
@@ -191,7 +226,7 @@ class Jumps:
         u = self._gnu.get(key)
         if u is None:
             u = self._gnu[key] = self.e.encode(
-                simplify(Formula(Op.G, (nu_of(psi, key[1], self.e.dual),))))
+                simplify(Formula(Op.G, (nu_of(psi, key[1], self.e.dual, self._nu_memo),))))
         return u
 
     def _f_mu(self, psi: Formula, ys: frozenset[Formula]) -> Any:
@@ -199,7 +234,7 @@ class Jumps:
         u = self._fmu.get(key)
         if u is None:
             u = self._fmu[key] = self.e.encode(
-                simplify(Formula(Op.F, (mu_of(psi, key[1], self.e.dual),))))
+                simplify(Formula(Op.F, (mu_of(psi, key[1], self.e.dual, self._mu_memo),))))
         return u
 
     def of(self, m: Any) -> tuple[Component, ...]:

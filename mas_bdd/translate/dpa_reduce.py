@@ -131,11 +131,11 @@ def bisimulation_quotient(
     """
     n = len(colour)
     block = _number([colour[q] for q in range(n)])
-    count = len(set(block))
+    count = max(block, default=-1) + 1  # `_number` numbers 0, 1, 2, … in order
     while True:
-        signature = [(block[q], *(block[d] for d in succ[q])) for q in range(n)]
-        refined = _number(signature)
-        new_count = len(set(refined))
+        at = block.__getitem__
+        refined = _number([(at(q), *map(at, succ[q])) for q in range(n)])
+        new_count = max(refined, default=-1) + 1
         block = refined
         if new_count == count:
             break
