@@ -168,6 +168,9 @@ def _arity_error(op: Op, args: tuple) -> ValueError:
     return ValueError(f"operator {op.name} takes {_ARITY[op]} sub-formula(s), got {args!r}")
 
 
+_ATOM_TEXT: dict[str, str] = {}  # atom name -> as printed (quoted if it must be)
+
+
 def _print(f: Formula) -> str:
     """Spot syntax with the fewest parentheses; an explicit stack, as formulas may be deep."""
     out: list[str] = []
@@ -177,10 +180,14 @@ def _print(f: Formula) -> str:
         if isinstance(g, str):
             out.append(g)
         elif g.op is Op.AP:
-            if needs_quotes(g.name):
-                out.append('"' + g.name.replace("\\", "\\\\").replace('"', '\\"') + '"')
-            else:
-                out.append(g.name)
+            text = _ATOM_TEXT.get(g.name)
+            if text is None:
+                text = g.name
+                if needs_quotes(text):
+                    text = '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+                if len(_ATOM_TEXT) < 4096:
+                    _ATOM_TEXT[g.name] = text
+            out.append(text)
         elif g.op in CONSTANTS:
             out.append(g.op.value)
         elif g.op in UNARY:
