@@ -251,3 +251,29 @@ def test_minimize_rows_equal_label_minterms():
                     li = sum(1 << k for k, v in enumerate(names) if letter[v])
                     assert row[li] == d, f
         done += 1
+
+
+def test_quotient_flags_equal_the_lasso_test():
+    """The quotient's SCC flags read off the merged states' flags (`quotient_flags`) equal
+    deciding each SCC of the quotient by a lasso again (`weak_flags`), on random formulas
+    of the safety/co-safety fragment."""
+    from mas_bdd.automata import new_manager
+    from mas_bdd.ltl import is_safety_cosafety_combination, nnf, simplify
+    from mas_bdd.translate.minimize import minimize_blocks, quotient_flags
+    from mas_bdd.translate.progression import explore
+    from mas_bdd.translate.weak import weak_flags
+
+    rng = random.Random(fresh(1602))
+    done = 0
+    while done < 80:
+        f = random_formula(rng, rng.randint(3, 14), ("a", "b", "c"))
+        g = simplify(nnf(f))
+        aps = tuple(sorted(f.atoms()))
+        if not is_safety_cosafety_combination(g):
+            continue
+        labels = new_manager(aps)
+        s = explore(g, aps, labels)
+        first = weak_flags(s, g, labels)
+        quotient, block = minimize_blocks(s, first)
+        assert quotient_flags(s, first, quotient, block) == weak_flags(quotient, g, labels), f
+        done += 1

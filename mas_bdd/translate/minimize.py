@@ -15,7 +15,7 @@ from typing import Any
 from .dpa_reduce import sccs
 from .progression import Structure
 
-__all__ = ["minimize"]
+__all__ = ["minimize", "minimize_blocks", "quotient_flags"]
 
 
 def minimize(s: Structure, flags: Sequence[bool]) -> Structure:
@@ -24,6 +24,11 @@ def minimize(s: Structure, flags: Sequence[bool]) -> Structure:
     The quotient is again deterministic and complete, state 0 stays initial, and each class
     keeps the name of its first state.
     """
+    return minimize_blocks(s, flags)[0]
+
+
+def minimize_blocks(s: Structure, flags: Sequence[bool]) -> tuple[Structure, list[int]]:
+    """`minimize`, and the class (state of the quotient) of each state of s."""
     n = len(s.edges)
     rows = _rows(s)
     after: dict[tuple[int, int], set[tuple[int, int]]] = {}  # the pairs' product graph
@@ -68,7 +73,33 @@ def minimize(s: Structure, flags: Sequence[bool]) -> Structure:
             d = block[dst]
             out[d] = out[d] | label if d in out else label
         edges.append(out)
-    return Structure(edges, [s.names[r] for r in first])
+    return Structure(edges, [s.names[r] for r in first]), block
+
+
+def quotient_flags(s: Structure, flags: Sequence[bool], quotient: Structure,
+                   block: Sequence[int]) -> list[bool]:
+    """Per state of the quotient: whether its SCC accepts, read off the flags of s.
+
+    A cycle of s through p maps onto a cycle of the quotient through block[p], and an
+    infinite run of the quotient inside one SCC lifts to a run of s that ends in a cycle
+    mapped into that SCC; states and classes accept the same words and both structures are
+    weak, so a cyclic SCC of the quotient accepts iff the SCC of s of any cyclic state
+    mapped into it does (the lasso test of `weak.weak_flags`, without evaluating the
+    formula). SCCs on no cycle are rejecting, as there.
+    """
+    seen: dict[int, bool] = {}
+    for comp in sccs([list(out) for out in s.edges], range(len(s.edges))):
+        if len(comp) > 1 or comp[0] in s.edges[comp[0]]:
+            for p in comp:
+                seen.setdefault(block[p], flags[p])
+    out = [False] * len(quotient.edges)
+    graph = [list(edges) for edges in quotient.edges]
+    for comp in sccs(graph, range(len(graph))):
+        if len(comp) > 1 or comp[0] in quotient.edges[comp[0]]:
+            flag = next(seen[q] for q in comp if q in seen)
+            for q in comp:
+                out[q] = flag
+    return out
 
 
 MAX_LETTERS = 256

@@ -11,8 +11,9 @@ which deterministic weak automata recognise (see `weak` for why one lasso decide
 Steps: `progression.explore` builds the deterministic complete structure (states are
 obligations up to propositional equivalence), `weak.weak_flags` decides each SCC,
 `minimize.minimize` merges language-equivalent states, and the SCCs of the quotient are
-decided again. Acceptance is Büchi with mark 0 on the states of accepting SCCs, or ALL when
-the language is universal (one accepting state). States `true` and `false`, when reachable,
+decided again (`minimize.quotient_flags`, from the flags of the states merged).
+Acceptance is Büchi with mark 0 on the states of accepting SCCs, or ALL when the language
+is universal (one accepting state). States `true` and `false`, when reachable,
 are kept as explicit accepting and rejecting sinks.
 """
 
@@ -26,7 +27,7 @@ from ..automata import Acceptance, Automaton, new_manager
 from ..ltl import Formula, balance, height, is_safety_cosafety_combination, nnf, simplify
 from .dpa import translate_dpa
 from .errors import TranslationError
-from .minimize import minimize
+from .minimize import minimize_blocks, quotient_flags
 from .progression import explore
 from .recurrence import recurrence_automaton
 from .weak import weak_flags
@@ -90,8 +91,10 @@ def _translate(f: Formula, transition_based: bool) -> Automaton:
         return edged if edged.num_states <= state_based.num_states else state_based.edge_based()
     labels = new_manager(aps)
     structure = explore(g, aps, labels)
-    structure = minimize(structure, weak_flags(structure, g, labels))
-    flags = weak_flags(structure, g, labels)
+    first = weak_flags(structure, g, labels)
+    quotient, block = minimize_blocks(structure, first)
+    flags = quotient_flags(structure, first, quotient, block)
+    structure = quotient
     n = len(structure.edges)
     if n == 1 and flags[0]:
         acceptance, marks = Acceptance.all(), [frozenset()]
