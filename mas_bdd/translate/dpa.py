@@ -468,6 +468,24 @@ class _Builder:
         return succ, colour, [self.masters[m] for m, _ in self.macros]
 
 
+def _label(labels: Any, variables: list[Any], letters: list[int], k: int) -> Any:
+    """The BDD of a set of letters (increasing; bit k of a letter is variables[k]) that
+    agree on their bits below k: the union of their minterms, built by splitting on bit k
+    (an ite per node instead of one minterm and one union per letter)."""
+    if not letters:
+        return labels.false
+    rest = len(variables) - k
+    if len(letters) == 1 << rest:  # every letter with these low bits
+        return labels.true
+    bit = 1 << k
+    high = [li for li in letters if li & bit]
+    low = [li for li in letters if not li & bit]
+    if len(high) == len(low) and all(h == lo | bit for h, lo in zip(high, low, strict=True)):
+        return _label(labels, variables, low, k + 1)  # bit k is not read
+    return labels.ite(variables[k], _label(labels, variables, high, k + 1),
+                      _label(labels, variables, low, k + 1))
+
+
 def _automaton(aps: tuple[str, ...], succ: list[list[int]], colour: list[list[int]],
                names: list[str], transition_based: bool) -> Automaton:
     """The Automaton of an explicit one, with marks on edges or, when every state's edges
@@ -481,12 +499,7 @@ def _automaton(aps: tuple[str, ...], succ: list[list[int]], colour: list[list[in
         edge_marks = [[frozenset()]] if transition_based else None
         acceptance = Acceptance.all() if universal else Acceptance.buchi()
         return Automaton(aps, labels, 1, 0, loop, acceptance, None, name, edge_marks)
-    minterms = []
-    for li in range(2 ** len(aps)):
-        u = labels.true
-        for k, p in enumerate(aps):
-            u &= labels.var(p) if (li >> k) & 1 else ~labels.var(p)
-        minterms.append(u)
+    variables = [labels.var(p) for p in aps]
     used = {c for row in colour for c in row}
     low = min(used)
     if used <= {0, 1}:
@@ -501,10 +514,10 @@ def _automaton(aps: tuple[str, ...], succ: list[list[int]], colour: list[list[in
         mark = {c: frozenset({c - low}) for c in used}
     edges, edge_marks = [], []
     for row, row_colours in zip(succ, colour, strict=True):
-        out: dict[tuple[int, int], Any] = {}
+        letters: dict[tuple[int, int], list[int]] = {}
         for li, (d, c) in enumerate(zip(row, row_colours, strict=True)):
-            key = (d, c if transition_based else 0)
-            out[key] = out[key] | minterms[li] if key in out else minterms[li]
+            letters.setdefault((d, c if transition_based else 0), []).append(li)
+        out = {key: _label(labels, variables, lis, 0) for key, lis in letters.items()}
         edges.append([(label, d) for (d, _), label in sorted(out.items())])
         if transition_based:
             edge_marks.append([mark[c] for (_, c) in sorted(out)])

@@ -93,7 +93,6 @@ def _product(succs: list[list[list[int]]], colours: list[list[list[int]]],
              names: list[list[Any]], kind: str, join: Callable[..., Any],
              max_states: int) -> Explicit | None:
     k = len(succs)
-    nletters = len(succs[0][0])
     start = ((0,) * k, 0)
     index = {start: 0}
     states = [start]
@@ -103,9 +102,10 @@ def _product(succs: list[list[list[int]]], colours: list[list[list[int]]],
     while i < len(states):
         qs, j = states[i]
         row, row_colours = [], []
-        for li in range(nletters):
-            q2 = tuple(s[q][li] for s, q in zip(succs, qs, strict=True))
-            steps = [c[q][li] for c, q in zip(colours, qs, strict=True)]
+        # per letter, the factors' successors and step colours (columns of their rows)
+        targets = zip(*[s[q] for s, q in zip(succs, qs, strict=True)], strict=True)
+        events = zip(*[c[q] for c, q in zip(colours, qs, strict=True)], strict=True)
+        for q2, steps in zip(targets, events, strict=True):
             if kind == "buchi":
                 j2, done = j, False
                 while steps[j2] == 0:
