@@ -283,6 +283,9 @@ def _summary(records: list[dict[str, Any]]) -> dict[str, Any]:
         "errors": sum("error" in r for r in records),
         "median_s": statistics.median(times) if times else None,
         "max_s": max(times) if times else None,
+        "over_100ms": sum(t >= 0.1 for t in times),
+        "states": sum(r.get("states", 0) for r in records),
+        "tb_states": sum(r.get("tb_states", 0) for r in records),
         "over_1s": sum(t >= 1.0 for t in times),
         "disagreements": sum(len(r.get("problems", [])) for r in records),
     }
@@ -303,7 +306,8 @@ def _baseline(path: Path, records: list[dict[str, Any]]) -> dict[str, Any]:
 
 def _summary_row(name: str, s: dict[str, Any]) -> str:
     return (f"| {name} | {s['formulas']} | {s['timeouts']} | {s.get('errors', 0)} | "
-            f"{_ms(s['median_s'])} | {_ms(s['max_s'])} | {s['over_1s']} | "
+            f"{_ms(s['median_s'])} | {_ms(s['max_s'])} | {s.get('over_100ms', '')} | "
+            f"{s['over_1s']} | {s.get('states', '')} / {s.get('tb_states', '')} | "
             f"{s['disagreements']} |")
 
 
@@ -346,8 +350,9 @@ def write_markdown(path: Path, result: dict[str, Any]) -> None:
                 f"{problems} |"
             )
         lines.append("")
-    header = ["| {} | count | timeouts | errors | median ms | max ms | ≥ 1 s | disagreements |",
-              "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    header = ["| {} | count | timeouts | errors | median ms | max ms | ≥ 100 ms | ≥ 1 s | "
+              "states / tb states | disagreements |",
+              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     lines += ["## Summary", "", header[0].format("formulas"), header[1]]
     lines += [_summary_row(name, s) for name, s in result["summary"].items()]
     if before:
