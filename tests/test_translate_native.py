@@ -228,8 +228,9 @@ def test_transient_states_merge_with_equivalent_ones():
 
 
 def test_minimize_rows_equal_label_minterms():
-    """`minimize._rows` (a walk down each label) puts each destination on exactly the
-    letters of its label's minterms, on random progression structures."""
+    """The per-letter rows of `explore` (read off its split) and of `minimize._rows` (a
+    walk down each label) put each destination on exactly the letters of its label's
+    minterms, on random progression structures."""
     from mas_bdd.automata import new_manager
     from mas_bdd.ltl import is_safety_cosafety_combination, nnf, simplify
     from mas_bdd.translate.minimize import _rows
@@ -245,6 +246,7 @@ def test_minimize_rows_equal_label_minterms():
             continue
         s = explore(g, aps, new_manager(aps))
         names = sorted(aps)
+        assert s.rows is not None and _rows(replace(s, rows=None)) == s.rows, f
         for out, row in zip(s.edges, _rows(s), strict=True):
             for d, label in out.items():
                 for letter in label.bdd.pick_iter(label, care_vars=names):

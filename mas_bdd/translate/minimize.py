@@ -108,6 +108,8 @@ MAX_LETTERS = 256
 
 def _rows(s: Structure) -> list[list[int]] | None:
     """Per state, its successor on each letter (None beyond `MAX_LETTERS` letters)."""
+    if s.rows is not None:  # `explore` read them off its split already
+        return s.rows
     some = next((label for out in s.edges for label in out.values()), None)
     if some is None:
         return None

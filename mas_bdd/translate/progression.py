@@ -32,11 +32,14 @@ class Structure:
     """A deterministic complete transition structure, state 0 initial.
 
     `edges[q]` maps each destination to its label (a BDD of the automaton's manager);
-    `names[q]` is the obligation of state q.
+    `names[q]` is the obligation of state q; `rows[q][li]`, when given, is the
+    destination on letter li (bit k of li: the k-th of the manager's variables in sorted
+    order, as `minimize` numbers letters).
     """
 
     edges: list[dict[int, Any]]
     names: list[Formula]
+    rows: list[list[int]] | None = None
 
 
 class _Progression:
@@ -129,29 +132,53 @@ def explore(f: Formula, aps: Sequence[str], labels: Any) -> Structure:
     """
     prog = _Progression(aps)
     ap_of = {v: p for p, v in prog.letter.items()}
-    order = list(prog.letter.values())
+    true, false = prog.mgr.true, prog.mgr.false
     states = [prog.encode(f)]
     index = {states[0]: 0}
     edges: list[dict[int, Any]] = []
 
+    # per-letter rows too, for few letters (the letters of `minimize`: bits in sorted order)
+    names = sorted(labels.vars)
+    rows: list[list[int]] | None = [] if len(names) <= ROW_VARIABLES else None
+    bit = {v: 1 << names.index(p) for v, p in ap_of.items()}
+    every = (1 << len(names)) - 1
     q = 0
     while q < len(states):
         out: dict[int, Any] = {}
-        pending = [(prog.step(states[q]), labels.true)]
+        row = [0] * (every + 1) if rows is not None else []
+        # (successor, label so far, letter bits fixed so far, their values)
+        pending = [(prog.step(states[q]), labels.true, 0, 0)]
         while pending:  # split on the letter variables the successor still depends on
-            u, cond = pending.pop()
-            support = prog.mgr.support(u)
-            letter_var = next((v for v in order if v in support), None)
-            if letter_var is None:
+            u, cond, fixed, value = pending.pop()
+            # The letter variables are declared first (l0, l1, …) and the manager never
+            # reorders: if u reads one, its top variable is the first of them it reads.
+            letter_var = None if u in (true, false) else u.var
+            if letter_var not in ap_of:
                 if u not in index:
                     index[u] = len(states)
                     states.append(u)
                 dst = index[u]
                 out[dst] = out[dst] | cond if dst in out else cond
+                if rows is not None:  # every letter with these fixed bits
+                    free = every & ~fixed
+                    sub = free
+                    while True:
+                        row[value | sub] = dst
+                        if not sub:
+                            break
+                        sub = (sub - 1) & free
                 continue
             lit = labels.var(ap_of[letter_var])
-            pending.append((prog.mgr.let({letter_var: False}, u), cond & ~lit))
-            pending.append((prog.mgr.let({letter_var: True}, u), cond & lit))
+            high, low = (~u.high, ~u.low) if u.negated else (u.high, u.low)
+            b = bit[letter_var]
+            pending.append((low, cond & ~lit, fixed | b, value))
+            pending.append((high, cond & lit, fixed | b, value | b))
         edges.append(out)
+        if rows is not None:
+            rows.append(row)
         q += 1
-    return Structure(edges, [prog.to_formula(s) for s in states])
+    return Structure(edges, [prog.to_formula(s) for s in states], rows)
+
+
+ROW_VARIABLES = 8
+"""`explore` gives per-letter rows up to this many letter variables (256 letters)."""
