@@ -39,7 +39,7 @@ def minimize_blocks(s: Structure, flags: Sequence[bool]) -> tuple[Structure, lis
             else:
                 steps = {(dp, dq) for dp, lp in s.edges[p].items()
                          for dq, lq in s.edges[q].items() if lp & lq != lp.bdd.false}
-            after[(p, q)] = {(min(dp, dq), max(dp, dq)) for dp, dq in steps if dp != dq}
+            after[(p, q)] = {(dp, dq) if dp < dq else (dq, dp) for dp, dq in steps if dp != dq}
     number = {pair: k for k, pair in enumerate(after)}
     graph = [[number[d] for d in after[pair]] for pair in after]
     pairs = list(after)
