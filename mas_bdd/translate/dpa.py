@@ -78,6 +78,11 @@ times N states to finish; the smaller reduced automaton is kept."""
 
 _NO_EVENT = 1_000_001  # odd, above every position-based colour
 
+_Shared = tuple[AfEngine, Jumps]
+"""The af engine and the jumps of one `translate_dpa` call: both are caches of functions of
+formulas and obligations only, so the sides of a race and the factors of a product share
+them (a master state reached by two constructions has its jumps computed once)."""
+
 
 def translate_dpa(formula: Formula, max_states: int = MAX_STATES,
                   transition_based: bool = False) -> Automaton:
@@ -98,14 +103,16 @@ def translate_dpa(formula: Formula, max_states: int = MAX_STATES,
     TranslationError if both sides exceed `max_states` DPA states.
     """
     aps = tuple(sorted(formula.atoms()))
-    got = _explicit(simplify(nnf(formula, keep_xor=True)), aps, max_states, transition_based)
+    engine = AfEngine(aps)  # one for all the constructions below: they share its caches
+    got = _explicit(simplify(nnf(formula, keep_xor=True)), (engine, Jumps(engine)),
+                    max_states, transition_based)
     if got is None:
         raise TranslationError(f"the DPA construction exceeded {max_states} states")
     succ, colour, names = got
     return _automaton(aps, succ, colour, [str(n) for n in names], transition_based)
 
 
-def _explicit(g: Formula, aps: tuple[str, ...], max_states: int, edges: bool
+def _explicit(g: Formula, shared: _Shared, max_states: int, edges: bool
               ) -> Explicit | None:
     """The reduced explicit automaton of the NNF formula g over the letters of `aps`,
     transition-based if `edges` else state-based (every edge of a state has its colour),
@@ -113,7 +120,7 @@ def _explicit(g: Formula, aps: tuple[str, ...], max_states: int, edges: bool
     product = None
     g = _distributed(g)
     if g.op is Op.AND or g.op is Op.OR:
-        factors = [_explicit(h, aps, max_states, edges) for h in _operands(g, g.op)]
+        factors = [_explicit(h, shared, max_states, edges) for h in _operands(g, g.op)]
         if all(f is not None for f in factors):
             combine = conjunction if g.op is Op.AND else disjunction
             join = _joined(conj if g.op is Op.AND else disj)
@@ -122,9 +129,9 @@ def _explicit(g: Formula, aps: tuple[str, ...], max_states: int, edges: bool
             raw = combine(parts, max_states, join)  # type: ignore[arg-type]
             product = None if raw is None else _form(*raw, edges)
     if product is not None:
-        whole = _race(g, aps, min(max_states, RIVAL_FACTOR * len(product[0])), edges)
+        whole = _race(g, shared, min(max_states, RIVAL_FACTOR * len(product[0])), edges)
         return product if whole is None else min((whole, product), key=_size)
-    return _race(g, aps, max_states, edges)
+    return _race(g, shared, max_states, edges)
 
 
 def _distributed(g: Formula) -> Formula:
@@ -190,11 +197,11 @@ def _size(a: Explicit) -> tuple[int, int]:
     return len(a[0]), len({c for row in a[1] for c in row})
 
 
-def _race(g: Formula, aps: tuple[str, ...], max_states: int, edges: bool
+def _race(g: Formula, shared: _Shared, max_states: int, edges: bool
           ) -> Explicit | None:
     """The construction on g and on its negation side by side (see `translate_dpa`); None
     if both exceed `max_states` DPA states."""
-    sides = [_Builder(simplify(nnf(f, keep_xor=True)), aps) for f in (g, neg(g))]
+    sides = [_Builder(simplify(nnf(f, keep_xor=True)), *shared) for f in (g, neg(g))]
     limit = min(FIRST_ROUND, max_states)
     while not any(b.expand(limit) for b in sides):
         if limit == max_states:
@@ -250,9 +257,9 @@ class _Builder:
     state is a tuple of such numbers, so stepping and comparing states handles small ints.
     """
 
-    def __init__(self, g: Formula, aps: tuple[str, ...]) -> None:
-        self.engine = AfEngine(aps)
-        self.jumps = Jumps(self.engine)
+    def __init__(self, g: Formula, engine: AfEngine, jumps: Jumps) -> None:
+        self.engine = engine  # shared by the constructions of one formula (pure caches)
+        self.jumps = jumps
         self.nletters = len(self.engine.letters)
         self._master_automaton(self.engine.encode(g))
         self.comps: list[Component] = []
@@ -286,12 +293,12 @@ class _Builder:
         i = 0
         while i < len(self.masters):
             out = []
-            for li in range(self.nletters):
-                d = e.step(self.masters[i], li)
-                if d not in index:
-                    index[d] = len(self.masters)
+            for d in e.row(self.masters[i]):
+                k = index.get(d)
+                if k is None:
+                    k = index[d] = len(self.masters)
                     self.masters.append(d)
-                out.append(index[d])
+                out.append(k)
             self.master_succ.append(out)
             i += 1
         self.cyclic = [False] * len(self.masters)
@@ -318,10 +325,20 @@ class _Builder:
         hash)."""
         row = self._comp_next[k]
         if row is None:
-            row = self._comp_next[k] = [
-                -1 if c2 < 0 else 2 * c2 + accepting
-                for c2, accepting in (self._step_component(self.comps[k], li)
-                                      for li in range(self.nletters))]
+            c, e = self.comps[k], self.engine
+            # the step reads the letter through the atoms of these obligations only
+            mask = e.mask(c.safety) | e.mask(c.pending)
+            for u in c.monitors:
+                mask |= e.mask(u)
+            seen: dict[int, int] = {}
+            row = []
+            for li in range(self.nletters):
+                code = seen.get(li & mask)
+                if code is None:
+                    c2, accepting = self._step_component(c, li & mask)
+                    code = seen[li & mask] = -1 if c2 < 0 else 2 * c2 + accepting
+                row.append(code)
+            self._comp_next[k] = row
         return row
 
     def _step_component(self, c: Component, li: int) -> tuple[int, bool]:
@@ -451,6 +468,24 @@ class _Builder:
         return succ, colour, [self.masters[m] for m, _ in self.macros]
 
 
+def _label(labels: Any, variables: list[Any], letters: list[int], k: int) -> Any:
+    """The BDD of a set of letters (increasing; bit k of a letter is variables[k]) that
+    agree on their bits below k: the union of their minterms, built by splitting on bit k
+    (an ite per node instead of one minterm and one union per letter)."""
+    if not letters:
+        return labels.false
+    rest = len(variables) - k
+    if len(letters) == 1 << rest:  # every letter with these low bits
+        return labels.true
+    bit = 1 << k
+    high = [li for li in letters if li & bit]
+    low = [li for li in letters if not li & bit]
+    if len(high) == len(low) and all(h == lo | bit for h, lo in zip(high, low, strict=True)):
+        return _label(labels, variables, low, k + 1)  # bit k is not read
+    return labels.ite(variables[k], _label(labels, variables, high, k + 1),
+                      _label(labels, variables, low, k + 1))
+
+
 def _automaton(aps: tuple[str, ...], succ: list[list[int]], colour: list[list[int]],
                names: list[str], transition_based: bool) -> Automaton:
     """The Automaton of an explicit one, with marks on edges or, when every state's edges
@@ -464,12 +499,7 @@ def _automaton(aps: tuple[str, ...], succ: list[list[int]], colour: list[list[in
         edge_marks = [[frozenset()]] if transition_based else None
         acceptance = Acceptance.all() if universal else Acceptance.buchi()
         return Automaton(aps, labels, 1, 0, loop, acceptance, None, name, edge_marks)
-    minterms = []
-    for li in range(2 ** len(aps)):
-        u = labels.true
-        for k, p in enumerate(aps):
-            u &= labels.var(p) if (li >> k) & 1 else ~labels.var(p)
-        minterms.append(u)
+    variables = [labels.var(p) for p in aps]
     used = {c for row in colour for c in row}
     low = min(used)
     if used <= {0, 1}:
@@ -484,10 +514,10 @@ def _automaton(aps: tuple[str, ...], succ: list[list[int]], colour: list[list[in
         mark = {c: frozenset({c - low}) for c in used}
     edges, edge_marks = [], []
     for row, row_colours in zip(succ, colour, strict=True):
-        out: dict[tuple[int, int], Any] = {}
+        letters: dict[tuple[int, int], list[int]] = {}
         for li, (d, c) in enumerate(zip(row, row_colours, strict=True)):
-            key = (d, c if transition_based else 0)
-            out[key] = out[key] | minterms[li] if key in out else minterms[li]
+            letters.setdefault((d, c if transition_based else 0), []).append(li)
+        out = {key: _label(labels, variables, lis, 0) for key, lis in letters.items()}
         edges.append([(label, d) for (d, _), label in sorted(out.items())])
         if transition_based:
             edge_marks.append([mark[c] for (_, c) in sorted(out)])

@@ -68,8 +68,13 @@ class AfEngine:
         self.letters = [
             frozenset(p for k, p in enumerate(self.aps) if (i >> k) & 1) for i in range(2**n)
         ]
-        self.mgr = new_manager()
+        # The letter variables first (top levels; temporal atoms are declared below them as
+        # they appear, and the manager never reorders): a symbolic step's letter part is
+        # then the top of its BDD, and its successors are the nodes below (`row`).
+        self._letter_index = {f"l{k}": k for k in range(n)}
+        self.mgr = new_manager(self._letter_index, scratch=True)
         self.true, self.false = self.mgr.true, self.mgr.false
+        self._sym: dict[Formula, Any] = {}
         self.atom_of: dict[str, Formula] = {}
         self._var_of: dict[Formula, str] = {}
         self._nnf: dict[tuple[Formula, bool], Formula] = {}
@@ -80,6 +85,10 @@ class AfEngine:
         self._af: dict[tuple[Formula, int], Any] = {}
         self._step: dict[tuple[Any, int], Any] = {}
         self._names: dict[Any, Formula] = {}
+        self._bit = {p: 1 << k for k, p in enumerate(self.aps)}
+        self._now: dict[Formula, int] = {}
+        self._mask: dict[Any, int] = {}
+        self._rows: dict[Any, list[Any]] = {}
 
     # -- encoding --------------------------------------------------------------------
     def dual(self, f: Formula) -> Formula:
@@ -146,7 +155,7 @@ class AfEngine:
             return False
         return self.implies(self.encode(fu.args[0]), self.encode(fv.args[0]))
 
-    def _polarities(self, u: Any) -> dict[str, tuple[bool, bool]]:
+    def polarities(self, u: Any) -> dict[str, tuple[bool, bool]]:
         """Per variable of u: whether u depends on it positively, and negatively."""
         got = self._polarity.get(u)
         if got is None:
@@ -162,7 +171,7 @@ class AfEngine:
         each temporal atom it depends on positively, the dual of each it depends on
         negatively."""
         out = []
-        for v, (positive, negative) in self._polarities(u).items():
+        for v, (positive, negative) in self.polarities(u).items():
             if positive:
                 out.append(self.atom_of[v])
             if negative:
@@ -176,7 +185,7 @@ class AfEngine:
         Where u is monotone or antitone in every variable, that is one composition
         (v := image(t), or v := !image(dual t)); otherwise the expansion is walked.
         """
-        polarities = self._polarities(u)
+        polarities = self.polarities(u)
         if not polarities:
             return u
         if not any(p and n for p, n in polarities.values()):
@@ -203,10 +212,105 @@ class AfEngine:
             memo[w] = r
         return r
 
+    # -- letter masks ------------------------------------------------------------------
+    def now(self, f: Formula) -> int:
+        """The bit set (bit k: `aps[k]`) of the atoms that occur in f outside every X: af(f,
+        σ) depends on σ through these only."""
+        got = self._now.get(f)
+        if got is None:
+            if f.op is Op.AP:
+                got = self._bit[f.name]
+            elif f.op is Op.X:
+                got = 0
+            else:
+                got = 0
+                for a in f.args:
+                    got |= self.now(a)
+            self._now[f] = got
+        return got
+
+    def mask(self, u: Any) -> int:
+        """The bit set of the atoms whose value the step of the obligation u reads: step(u,
+        li) = step(u, li & mask(u)) (letters are numbered by their bits, `letters`)."""
+        got = self._mask.get(u)
+        if got is None:
+            got = 0
+            for v in self.mgr.support(u):
+                got |= self.now(self.atom_of[v])
+            self._mask[u] = got
+        return got
+
+    def row(self, u: Any) -> list[Any]:
+        """af(u, letter li) for every letter li, from one symbolic step: u with each
+        temporal atom t replaced by af(t) over letter variables (`af_symbolic`); the
+        letter variables are on top, so the successor on a letter is the first node below
+        them on the letter's path (equal to `step_explicit`, which substitutes per letter)."""
+        got = self._rows.get(u)
+        if got is None and ~u in self._rows:  # af commutes with negation
+            got = self._rows[u] = [~r for r in self._rows[~u]]
+        if got is None:
+            support = self.mgr.support(u)
+            w = self.mgr.let({v: self.af_symbolic(self.atom_of[v]) for v in support}, u
+                             ) if support else u
+            got = [w] * len(self.letters)
+            self._fill(w, 0, 0, got)
+            self._rows[u] = got
+        return got
+
+    def _fill(self, w: Any, k: int, base: int, row: list[Any]) -> None:
+        """row[li] for the letters li whose bits below k are `base`: the node w reached
+        after deciding letter variables 0..k-1, read down the rest."""
+        n = len(self.aps)
+        while k < n:
+            if w == self.true or w == self.false:
+                break
+            level = self._letter_index.get(w.var)
+            if level is None:  # below the letter variables: w is the successor
+                break
+            if level > k:  # letter variable k is not read on this path
+                self._fill(w, k + 1, base | 1 << k, row)
+                k += 1
+                continue
+            hi, lo = (~w.high, ~w.low) if w.negated else (w.high, w.low)
+            self._fill(hi, k + 1, base | 1 << k, row)
+            w, k = lo, k + 1
+        for rest in range(1 << (n - k)):
+            row[base | rest << k] = w
+
+    def af_symbolic(self, f: Formula) -> Any:
+        """af(f, σ) with the letter σ symbolic: a BDD over letter variables (`l<k>` for
+        `aps[k]`) and temporal atoms."""
+        u = self._sym.get(f)
+        if u is None:
+            op, args = f.op, f.args
+            if op is Op.TRUE or op is Op.FALSE:
+                u = self.true if op is Op.TRUE else self.false
+            elif op is Op.AP:
+                u = self.mgr.var(f"l{self.aps.index(f.name)}")
+            elif op is Op.NOT:
+                u = ~self.af_symbolic(args[0])
+            elif op is Op.X:
+                u = self.encode(args[0])
+            elif op is Op.F or op is Op.G:
+                now, again = self.af_symbolic(args[0]), self.encode(f)
+                u = now | again if op is Op.F else now & again
+            else:
+                a, b = self.af_symbolic(args[0]), self.af_symbolic(args[1])
+                if op in _BOOLEAN:
+                    u = self._boolean(op, a, b)
+                elif op is Op.U or op is Op.W:
+                    u = b | (a & self.encode(f))
+                elif op is Op.R or op is Op.M:
+                    u = b & (a | self.encode(f))
+                else:
+                    raise ValueError(f"`{f}` is not in negation normal form")
+            self._sym[f] = u
+        return u
+
     # -- the after function ------------------------------------------------------------
     def af_formula(self, f: Formula, li: int) -> Any:
         """af(f, letter li) as a BDD over temporal atoms."""
-        key = (f, li)
+        key = (f, li & self.now(f))
         u = self._af.get(key)
         if u is None:
             u = self._compute(f, li)
@@ -237,8 +341,13 @@ class AfEngine:
         raise ValueError(f"`{f}` is not in negation normal form")
 
     def step(self, u: Any, li: int) -> Any:
-        """af(u, letter li) for an obligation u."""
-        key = (u, li)
+        """af(u, letter li) for an obligation u (`row`)."""
+        return self.row(u)[li]
+
+    def step_explicit(self, u: Any, li: int) -> Any:
+        """af(u, letter li), substituting af(t, li) for each temporal atom t of u (the
+        reference for `row`)."""
+        key = (u, li & self.mask(u))
         r = self._step.get(key)
         if r is None:
             support = self.mgr.support(u)
@@ -257,9 +366,10 @@ class AfEngine:
             return TRUE if u == self.true else FALSE
         f = self._names.get(u)
         if f is None:
-            v = min(self.mgr.support(u), key=lambda name: int(name[1:]))
-            atom = self.atom_of[v]
-            hi, lo = self.mgr.let({v: True}, u), self.mgr.let({v: False}, u)
+            # the top variable: atoms are declared in the order of their numbers and the
+            # manager never reorders, so it is the least-numbered one u depends on
+            atom = self.atom_of[u.var]
+            hi, lo = (~u.high, ~u.low) if u.negated else (u.high, u.low)
             high, low = self.to_formula(hi), self.to_formula(lo)
             if lo & ~hi == self.false:
                 f = simplify(disj(low, conj(atom, high)))

@@ -83,40 +83,72 @@ def closure(f: Formula, dual: Dual) -> set[Formula]:
     return out
 
 
-def nu_of(f: Formula, xs: frozenset[Formula], dual: Dual) -> Formula:
-    """f[X]ν (unsimplified), of f's negation normal form as in `closure`."""
-    op = f.op
+def nu_of(f: Formula, xs: frozenset[Formula], dual: Dual,
+          memo: dict[tuple[Formula, frozenset[Formula]], Formula] | None = None) -> Formula:
+    """f[X]ν (unsimplified), of f's negation normal form as in `closure`; `memo` (keyed by
+    subformula and xs) may be shared between calls with the same `dual`."""
     if not f.args:
         return f
+    if memo is None:
+        memo = {}
+    key = (f, xs)
+    got = memo.get(key)
+    if got is None:
+        got = memo[key] = _nu(f, xs, dual, memo)
+    return got
+
+
+def _nu(f: Formula, xs: frozenset[Formula], dual: Dual, memo: dict) -> Formula:
+    op = f.op
     if op is Op.NOT:
-        return f if f.args[0].op is Op.AP else nu_of(dual(f.args[0]), xs, dual)
+        return f if f.args[0].op is Op.AP else nu_of(dual(f.args[0]), xs, dual, memo)
     if op is Op.XOR or op is Op.EQUIV:
-        return nu_of(_expand(f, dual), xs, dual)
+        return nu_of(_expand(f, dual), xs, dual, memo)
     if op in MU:
         if f not in xs:
             return FALSE
         if op is Op.F:
             return TRUE
-        return Formula(_WEAK[op], tuple(nu_of(a, xs, dual) for a in f.args))
-    return Formula(op, tuple(nu_of(a, xs, dual) for a in f.args))
+        return Formula(_WEAK[op], tuple(nu_of(a, xs, dual, memo) for a in f.args))
+    return _rebuilt(f, tuple(nu_of(a, xs, dual, memo) for a in f.args))
 
 
-def mu_of(f: Formula, ys: frozenset[Formula], dual: Dual) -> Formula:
-    """f[Y]μ (unsimplified), of f's negation normal form as in `closure`."""
-    op = f.op
+def mu_of(f: Formula, ys: frozenset[Formula], dual: Dual,
+          memo: dict[tuple[Formula, frozenset[Formula]], Formula] | None = None) -> Formula:
+    """f[Y]μ (unsimplified), of f's negation normal form as in `closure`; `memo` as for
+    `nu_of`."""
     if not f.args:
         return f
+    if memo is None:
+        memo = {}
+    key = (f, ys)
+    got = memo.get(key)
+    if got is None:
+        got = memo[key] = _mu(f, ys, dual, memo)
+    return got
+
+
+def _mu(f: Formula, ys: frozenset[Formula], dual: Dual, memo: dict) -> Formula:
+    op = f.op
     if op is Op.NOT:
-        return f if f.args[0].op is Op.AP else mu_of(dual(f.args[0]), ys, dual)
+        return f if f.args[0].op is Op.AP else mu_of(dual(f.args[0]), ys, dual, memo)
     if op is Op.XOR or op is Op.EQUIV:
-        return mu_of(_expand(f, dual), ys, dual)
+        return mu_of(_expand(f, dual), ys, dual, memo)
     if op in NU:
         if f in ys:
             return TRUE
         if op is Op.G:
             return FALSE
-        return Formula(_STRONG[op], tuple(mu_of(a, ys, dual) for a in f.args))
-    return Formula(op, tuple(mu_of(a, ys, dual) for a in f.args))
+        return Formula(_STRONG[op], tuple(mu_of(a, ys, dual, memo) for a in f.args))
+    return _rebuilt(f, tuple(mu_of(a, ys, dual, memo) for a in f.args))
+
+
+def _rebuilt(f: Formula, args: tuple[Formula, ...]) -> Formula:
+    """f with these arguments (f itself when they are its own: nodes are hash-consed)."""
+    for a, b in zip(args, f.args, strict=True):
+        if a is not b:
+            return Formula(f.op, args)
+    return f
 
 
 @dataclass(frozen=True)
@@ -146,6 +178,11 @@ class Jumps:
         self._nu: dict[tuple[Formula, frozenset[Formula]], Any] = {}
         self._gnu: dict[tuple[Formula, frozenset[Formula]], Any] = {}
         self._fmu: dict[tuple[Formula, frozenset[Formula]], Any] = {}
+        self._mu_index: dict[Formula, int] = {}
+        self._nu_memo: dict[tuple[Formula, frozenset[Formula]], Formula] = {}
+        self._mu_memo: dict[tuple[Formula, frozenset[Formula]], Formula] = {}
+        self._rel_bits: dict[Formula, int] = {}
+        self._nu_bits: dict[tuple[Formula, int], Any] = {}  # (t, X ∩ relevant as bits)
         self._by_x: dict[frozenset[Formula], list[tuple[tuple[Any, ...], Any]]] = {}
 
     def _key(self, t: Formula) -> str:
@@ -160,6 +197,19 @@ class Jumps:
             s = self._sf[t] = frozenset(closure(t, self.e.dual))
         return s
 
+    def _mu_bits(self, mus: list[Formula]) -> list[int]:
+        """A bit of its own for each μ-formula, the same in every master state."""
+        index = self._mu_index
+        return [1 << index.setdefault(g, len(index)) for g in mus]
+
+    def _relevant_bits(self, t: Formula) -> int:
+        """The bits (`_mu_bits`) of the μ-formulas among t's subformulas."""
+        got = self._rel_bits.get(t)
+        if got is None:
+            mus = [g for g in self._subformulas(t) if g.op in MU]
+            got = self._rel_bits[t] = sum(self._mu_bits(mus))
+        return got
+
     def _relevant(self, t: Formula, xs: Iterable[Formula]) -> frozenset[Formula]:
         return frozenset(xs) & self._subformulas(t)
 
@@ -167,7 +217,8 @@ class Jumps:
         key = (t, self._relevant(t, xs))
         u = self._nu.get(key)
         if u is None:
-            u = self._nu[key] = self.e.encode(simplify(nu_of(t, key[1], self.e.dual)))
+            u = self._nu[key] = self.e.encode(
+                simplify(nu_of(t, key[1], self.e.dual, self._nu_memo)))
         return u
 
     def _g_nu(self, psi: Formula, xs: frozenset[Formula]) -> Any:
@@ -175,7 +226,7 @@ class Jumps:
         u = self._gnu.get(key)
         if u is None:
             u = self._gnu[key] = self.e.encode(
-                simplify(Formula(Op.G, (nu_of(psi, key[1], self.e.dual),))))
+                simplify(Formula(Op.G, (nu_of(psi, key[1], self.e.dual, self._nu_memo),))))
         return u
 
     def _f_mu(self, psi: Formula, ys: frozenset[Formula]) -> Any:
@@ -183,7 +234,7 @@ class Jumps:
         u = self._fmu.get(key)
         if u is None:
             u = self._fmu[key] = self.e.encode(
-                simplify(Formula(Op.F, (mu_of(psi, key[1], self.e.dual),))))
+                simplify(Formula(Op.F, (mu_of(psi, key[1], self.e.dual, self._mu_memo),))))
         return u
 
     def of(self, m: Any) -> tuple[Component, ...]:
@@ -197,14 +248,38 @@ class Jumps:
         e = self.e
         if m == e.false:
             return ()
+        literals = e.literals(m)
         universe: set[Formula] = set()
-        for t in e.literals(m):
+        for t in literals:
             universe |= self._subformulas(t)
         mus = sorted((g for g in universe if g.op in MU), key=self._key)
+        # X as a bit set (`_mu_bits`); t[X]ν depends on X through relevant[t] only
+        relevant = {t: self._relevant_bits(t) for t in literals}
+        images = self._nu_bits
         found: dict[tuple, Any] = {}  # tail -> safety (disjunction of all safeties)
         order: list[tuple] = []
-        for xs in _subsets(mus):
-            base = e.substitute(m, lambda t, xs=xs: self._nu_atom(t, xs))
+        # m monotone or antitone in each variable (the usual case): m[X]ν is one
+        # composition, v := t[X]ν for the literal t of v (`AfEngine.substitute`)
+        polarities = e.polarities(m)
+        plain = None if any(p and n for p, n in polarities.values()) else [
+            (v, e.atom_of[v], True) if p else (v, e.dual(e.atom_of[v]), False)
+            for v, (p, _) in polarities.items()]
+        for bits, xs in _subset_bits(mus, self._mu_bits(mus)):
+
+            def image(t: Formula, bits: int = bits, xs: frozenset[Formula] = xs) -> Any:
+                key = (t, bits & relevant[t])
+                u = images.get(key)
+                if u is None:
+                    u = images[key] = self._nu_atom(t, xs)
+                return u
+
+            if plain is None:
+                base = e.substitute(m, image)
+            elif plain:
+                base = e.mgr.let({v: image(t) if positive else ~image(t)
+                                  for v, t, positive in plain}, m)
+            else:
+                base = m
             if base == e.false:
                 continue
             for monitors, guard in self._guesses(xs):
@@ -223,8 +298,10 @@ class Jumps:
         comps = [Component(found[t], *t) for t in order]
         kept = []
         for i, c in enumerate(comps):  # drop components another one subsumes
-            if not any(j != i and includes(e, d, c) and (not includes(e, c, d) or j < i)
-                       for j, d in enumerate(comps)):
+            for j, d in enumerate(comps):
+                if j != i and includes(e, d, c) and (j < i or not includes(e, c, d)):
+                    break
+            else:
                 kept.append(c)
         return tuple(kept)
 
@@ -272,8 +349,24 @@ def includes(e: AfEngine, d: Component, c: Component) -> bool:
     """Whether d accepts every word that c accepts (see `dpa._Builder._covered`): c's safety
     obligation implies d's, and each monitor of d is implied by one of c's (if μ implies μ',
     GF μ implies GF μ'), as `AfEngine.implies` tells."""
-    return e.implies(c.safety, d.safety) and all(
-        any(e.implies(cm, dm) for cm in c.monitors) for dm in d.monitors)
+    implies = e.implies
+    if not implies(c.safety, d.safety):
+        return False
+    for dm in d.monitors:
+        for cm in c.monitors:
+            if implies(cm, dm):
+                break
+        else:
+            return False
+    return True
+
+
+def _subset_bits(items: list[Formula], bits: list[int]):
+    """The subsets of `items` in the order of `_subsets`, each with the union of its
+    items' `bits`."""
+    for k in range(len(items) + 1):
+        for c in combinations(range(len(items)), k):
+            yield sum(bits[i] for i in c), frozenset(items[i] for i in c)
 
 
 def _subsets(items: list[Formula]):

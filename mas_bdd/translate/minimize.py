@@ -15,7 +15,7 @@ from typing import Any
 from .dpa_reduce import sccs
 from .progression import Structure
 
-__all__ = ["minimize"]
+__all__ = ["minimize", "minimize_blocks", "quotient_flags"]
 
 
 def minimize(s: Structure, flags: Sequence[bool]) -> Structure:
@@ -24,6 +24,11 @@ def minimize(s: Structure, flags: Sequence[bool]) -> Structure:
     The quotient is again deterministic and complete, state 0 stays initial, and each class
     keeps the name of its first state.
     """
+    return minimize_blocks(s, flags)[0]
+
+
+def minimize_blocks(s: Structure, flags: Sequence[bool]) -> tuple[Structure, list[int]]:
+    """`minimize`, and the class (state of the quotient) of each state of s."""
     n = len(s.edges)
     rows = _rows(s)
     after: dict[tuple[int, int], set[tuple[int, int]]] = {}  # the pairs' product graph
@@ -34,7 +39,7 @@ def minimize(s: Structure, flags: Sequence[bool]) -> Structure:
             else:
                 steps = {(dp, dq) for dp, lp in s.edges[p].items()
                          for dq, lq in s.edges[q].items() if lp & lq != lp.bdd.false}
-            after[(p, q)] = {(min(dp, dq), max(dp, dq)) for dp, dq in steps if dp != dq}
+            after[(p, q)] = {(dp, dq) if dp < dq else (dq, dp) for dp, dq in steps if dp != dq}
     number = {pair: k for k, pair in enumerate(after)}
     graph = [[number[d] for d in after[pair]] for pair in after]
     pairs = list(after)
@@ -68,7 +73,33 @@ def minimize(s: Structure, flags: Sequence[bool]) -> Structure:
             d = block[dst]
             out[d] = out[d] | label if d in out else label
         edges.append(out)
-    return Structure(edges, [s.names[r] for r in first])
+    return Structure(edges, [s.names[r] for r in first]), block
+
+
+def quotient_flags(s: Structure, flags: Sequence[bool], quotient: Structure,
+                   block: Sequence[int]) -> list[bool]:
+    """Per state of the quotient: whether its SCC accepts, read off the flags of s.
+
+    A cycle of s through p maps onto a cycle of the quotient through block[p], and an
+    infinite run of the quotient inside one SCC lifts to a run of s that ends in a cycle
+    mapped into that SCC; states and classes accept the same words and both structures are
+    weak, so a cyclic SCC of the quotient accepts iff the SCC of s of any cyclic state
+    mapped into it does (the lasso test of `weak.weak_flags`, without evaluating the
+    formula). SCCs on no cycle are rejecting, as there.
+    """
+    seen: dict[int, bool] = {}
+    for comp in sccs([list(out) for out in s.edges], range(len(s.edges))):
+        if len(comp) > 1 or comp[0] in s.edges[comp[0]]:
+            for p in comp:
+                seen.setdefault(block[p], flags[p])
+    out = [False] * len(quotient.edges)
+    graph = [list(edges) for edges in quotient.edges]
+    for comp in sccs(graph, range(len(graph))):
+        if len(comp) > 1 or comp[0] in quotient.edges[comp[0]]:
+            flag = next(seen[q] for q in comp if q in seen)
+            for q in comp:
+                out[q] = flag
+    return out
 
 
 MAX_LETTERS = 256
@@ -77,6 +108,8 @@ MAX_LETTERS = 256
 
 def _rows(s: Structure) -> list[list[int]] | None:
     """Per state, its successor on each letter (None beyond `MAX_LETTERS` letters)."""
+    if s.rows is not None:  # `explore` read them off its split already
+        return s.rows
     some = next((label for out in s.edges for label in out.values()), None)
     if some is None:
         return None
@@ -84,12 +117,32 @@ def _rows(s: Structure) -> list[list[int]] | None:
     names = sorted(bdd.vars)
     if 2 ** len(names) > MAX_LETTERS:
         return None
-    bit = {v: 1 << k for k, v in enumerate(names)}
+    # letter bit k is names[k]; walk the labels level by level (`_fill`)
+    levels = sorted(names, key=bdd.level_of_var)
+    order = [(v, 1 << names.index(v)) for v in levels]
     rows = []
     for out in s.edges:
         row = [0] * 2 ** len(names)
         for d, label in out.items():
-            for letter in bdd.pick_iter(label, care_vars=names):
-                row[sum(bit[v] for v, value in letter.items() if value)] = d
+            _fill(bdd, label, order, 0, 0, d, row)
         rows.append(row)
     return rows
+
+
+def _fill(bdd: Any, u: Any, order: list[tuple[str, int]], k: int, base: int, d: int,
+          row: list[int]) -> None:
+    """row[letter] = d for the letters in the label u whose variables above `order[k]`
+    are set as in `base` (what enumerating u's minterms over all variables gives)."""
+    if u == bdd.false:
+        return
+    if k == len(order):
+        row[base] = d
+        return
+    var, bit = order[k]
+    if u == bdd.true or u.var != var:  # u does not read this variable
+        _fill(bdd, u, order, k + 1, base, d, row)
+        _fill(bdd, u, order, k + 1, base | bit, d, row)
+        return
+    hi, lo = (~u.high, ~u.low) if u.negated else (u.high, u.low)
+    _fill(bdd, lo, order, k + 1, base, d, row)
+    _fill(bdd, hi, order, k + 1, base | bit, d, row)
