@@ -70,6 +70,27 @@ def expm(m: np.ndarray) -> np.ndarray:
     return out
 
 
+def _affine_map(e: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``e[:n, :n] x + e[:n, n]`` for ``e`` of shape ``(..., n+1, n+1)`` and states ``x``
+    of shape ``(..., n)``, broadcasting their leading axes.
+
+    Up to two dimensions one product or the sum of two is the same float in any order,
+    so columns of numpy arithmetic give exactly ``einsum("...ij,...j->...i")`` without
+    its slow broadcasting loop (ten times faster on the DC-DC grid); beyond, einsum's
+    own order of summation (its SIMD lanes) is kept by calling it.
+    """
+    n = x.shape[-1]
+    if n > 2:
+        return np.einsum("...ij,...j->...i", e[..., :n, :n], x) + e[..., :n, n]
+    out = np.empty((*np.broadcast_shapes(e.shape[:-2], x.shape[:-1]), n))
+    for i in range(n):
+        acc = e[..., i, 0] * x[..., 0]
+        if n == 2:
+            acc = acc + e[..., i, 1] * x[..., 1]
+        out[..., i] = acc + e[..., i, n]
+    return out
+
+
 @dataclass(frozen=True)
 class Continuous:
     """``ẋ = f(x, u) + d``, ``|d| ≤ disturbance``, under inputs held constant for ``tau``.
@@ -299,8 +320,7 @@ class Continuous:
         m[..., :n, :n] = np.broadcast_to(a, (*lead, n, n))
         m[..., :n, n] = np.broadcast_to(b, (*lead, n))
         e = expm(m * self.tau)
-        out = np.einsum("...ij,...j->...i", e[..., :n, :n], x) + e[..., :n, n]
-        return np.broadcast_to(out, shape)
+        return np.broadcast_to(_affine_map(e, x), shape)
 
     def _checked(self, x: np.ndarray, u: np.ndarray, shape: tuple[int, ...],
                  out: np.ndarray) -> np.ndarray:

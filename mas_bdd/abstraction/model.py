@@ -26,7 +26,7 @@ from mas_bdd.abstraction.dynamics import Dynamics
 from mas_bdd.abstraction.grid import SNAP, Grid, quantise
 from mas_bdd.abstraction.labelling import Region
 from mas_bdd.symbolic import BDDNode, Context, IntVar
-from mas_bdd.symbolic.context import Tabulator
+from mas_bdd.symbolic.context import Tabulator, bits_needed
 
 CHUNK = 1 << 20
 """(input, cell) codes built at once: bounds the memory of the construction (a few
@@ -176,7 +176,7 @@ class SymbolicModel:
                 ctx, grid, inputs, dynamics, x, u, invariant)
             return cls(ctx, grid, inputs, dynamics, tuple(x), u, transitions, admissible, parts)
         transitions = admissible = ctx.false
-        for ks, rows in blocks(ctx, grid, x, u, chunk):
+        for ks, rows in blocks(ctx, grid, x, u, chunk, one_input=True):
             part, adm = _block_relation(ctx, grid, inputs, dynamics, x, u, ks, rows)
             transitions |= part
             admissible |= adm
@@ -184,18 +184,20 @@ class SymbolicModel:
 
 
 def blocks(
-    ctx: Context, grid: Grid, x: Sequence[IntVar], u: IntVar, chunk: int
+    ctx: Context, grid: Grid, x: Sequence[IntVar], u: IntVar, chunk: int,
+    one_input: bool = False,
 ) -> Iterator[tuple[slice, slice]]:
     """Aligned blocks of input codes and of first-dimension cells ("rows") whose padded
     (input, cell) code space stays within ``chunk`` where it can (one row at least).
 
     The blocks fix the top bits of ``u`` and ``x[0]``, highest level first: blocks that
-    differ high in the order share no nodes, so joining their relations is cheap.
+    differ high in the order share no nodes, so joining their relations is cheap.  With
+    ``one_input`` every block holds one input (all of ``u`` fixed).
     """
     if chunk < 1:
         raise ValueError(f"chunk must be positive, got {chunk}")
-    free = {u.name: u.nbits, x[0].name: x[0].nbits}
-    space = 1 << (u.nbits + sum(v.nbits for v in x))
+    free = {u.name: 0 if one_input else u.nbits, x[0].name: x[0].nbits}
+    space = 1 << (free[u.name] + sum(v.nbits for v in x))
     level = ctx.bdd.level_of_var
     while space > chunk and any(free.values()):
         top = min((v for v in (u, x[0]) if free[v.name]),
@@ -218,17 +220,34 @@ def _block_relation(
     ks: slice,
     rows: slice,
 ) -> tuple[BDDNode, BDDNode]:
-    """F̂ and its admissible set on the inputs ``ks`` and the cells of ``rows``."""
+    """F̂ and its admissible set on the inputs ``ks`` and the cells of ``rows``.
+
+    A dimension that does not wrap gets its range as offsets from the cell's own index
+    (:func:`_offset_range`), which take few values where the cells move by a few cells;
+    a periodic one as absolute bounds (:func:`_successor_range`).
+    """
     row = grid.num_cells // grid.shape[0]
     table = successor_table(grid, inputs[ks], dynamics, slice(rows.start * row, rows.stop * row))
     shape = (ks.stop - ks.start, rows.stop - rows.start, *grid.shape[1:])
-    tab = ctx.tabulator([u, *x], shape, (ks.start, rows.start, *(0,) * (grid.dim - 1)))
-    admissible = tab.table(table.admissible.reshape(shape))
-    parts = [admissible]
+    start = (ks.start, rows.start, *(0,) * (grid.dim - 1))
+    tab = ctx.tabulator([u, *x], shape, start)
+    admissible = tab.cube
+    parts = []
     for d, var in enumerate(x):
-        lo, hi = (np.clip(a[:, :, d], 0, var.card - 1).reshape(shape) for a in (table.lo, table.hi))
-        parts.append(_successor_range(ctx, tab, ctx.post(var), lo, hi, bool(grid.wraps[d])))
-    return _conjoin(parts), admissible
+        lo, hi = (a[:, :, d].reshape(shape) for a in (table.lo, table.hi))
+        if grid.wraps[d]:
+            lo, hi = (np.clip(a, 0, var.card - 1) for a in (lo, hi))
+            parts.append(_successor_range(ctx, tab, ctx.post(var), lo, hi, True))
+            continue
+        index = (np.arange(shape[1 + d]) + start[1 + d]).reshape(
+            (1,) * (1 + d) + (-1,) + (1,) * (grid.dim - 1 - d))
+        ok = (lo >= 0) & (hi < var.card)
+        inside, part = _offset_range(ctx, tab, var, lo - index, hi - index, ok)
+        admissible &= inside
+        parts.append(part)
+    if grid.wraps.all():  # nothing ruled out the codes outside the block
+        admissible = tab.table(table.admissible.reshape(shape))
+    return _conjoin([admissible, *parts]), admissible
 
 
 def _shift_invariant_relation(
@@ -332,6 +351,89 @@ def _conjoin(fs: list[BDDNode]) -> BDDNode:
     while len(fs) > 1:
         fs = [fs[i] & fs[i + 1] if i + 1 < len(fs) else fs[i] for i in range(0, len(fs), 2)]
     return fs[0]
+
+
+def _offset_range(
+    ctx: Context, tab: Tabulator, var: IntVar, low: np.ndarray, high: np.ndarray,
+    ok: np.ndarray,
+) -> tuple[BDDNode, BDDNode]:
+    """Where ``ok`` holds, and ``var' − var`` in ``low .. high`` there (offsets in cells,
+    arrays shaped like ``tab``'s block; anything where ``ok`` fails).
+
+    One diagram of the offset pairs over (u, x) gives ``ok`` and both offsets as
+    bit-vectors of few bits (the cells move by a few cells), and the difference
+    ``var' − var``, small BDDs over the two variables alone, is compared with them: no
+    vector spells the absolute bounds, whose low bits are complex functions of the cell.
+    """
+    if not ok.any():
+        return ctx.false, ctx.true
+    a_min, a_max = int(low[ok].min()), int(low[ok].max())
+    b_min, b_max = int(high[ok].min()), int(high[ok].max())
+    width = b_max - b_min + 1
+    key = np.where(ok, (low - a_min) * width + (high - b_min), -1)
+    diagram = tab.diagram(key, pad=-1)
+    real = diagram.leaves >= 0
+    common = diagram.leaves[real][0]  # the don't-care leaf takes a real one's offsets
+    e_low, e_high = np.divmod(np.where(real, diagram.leaves, common), width)
+    inside = diagram.bdd(real)
+    post = ctx.post(var)
+    above = _signed_compare(ctx, _difference(ctx, var, post, a_min),
+                            diagram.vector(e_low, bits_needed(a_max - a_min + 1)), True)
+    below = _signed_compare(ctx, _difference(ctx, var, post, b_min),
+                            diagram.vector(e_high, bits_needed(width)), False)
+    return inside, above & below
+
+
+def _difference(ctx: Context, pre: IntVar, post: IntVar, c: int) -> list[BDDNode]:
+    """The bits, least significant first, of ``post − pre − c`` in two's complement,
+    ``nbits + 2`` wide (enough for ``|c| < 2**nbits``): ripple adders of
+    ``post + ¬pre + (1 − c)``, whose carries over the interleaved bits stay linear."""
+    m = pre.nbits
+    w = m + 2
+    if not -(1 << m) < c < 1 << m:
+        raise ValueError(f"offset {c} is out of range for {m}-bit variables")
+    bdd, false, true = ctx.bdd, ctx.false, ctx.true
+
+    def xor(f: BDDNode, g: BDDNode) -> BDDNode:
+        return bdd.apply("xor", f, g)
+
+    p = [bdd.var(b) for b in reversed(post.bits)] + [false] * (w - m)
+    q = [~bdd.var(b) for b in reversed(pre.bits)] + [true] * (w - m)
+    total, carry = [], false
+    for s, t in zip(p, q, strict=True):
+        total.append(xor(xor(s, t), carry))
+        carry = (s & t) | (carry & xor(s, t))
+    k = (1 - c) % (1 << w)
+    out, carry = [], false
+    for j, s in enumerate(total):
+        if (k >> j) & 1:
+            out.append(~xor(s, carry))
+            carry = s | carry
+        else:
+            out.append(xor(s, carry))
+            carry = s & carry
+    return out
+
+
+def _signed_compare(
+    ctx: Context, value: list[BDDNode], bound: Sequence[BDDNode], at_least: bool
+) -> BDDNode:
+    """``value ≥ bound`` (``at_least``) or ``value ≤ bound``: ``value`` a two's
+    complement bit-vector (least significant bit first), ``bound`` an unsigned one (most
+    significant first, shorter than ``value``); a ripple comparator from the bottom."""
+    bdd = ctx.bdd
+    extra = len(value) - 1 - len(bound)
+    if extra < 0:
+        raise ValueError("the bound needs fewer bits than the value")
+    ups = [*reversed(bound), *(ctx.false,) * extra]
+    result = ctx.true
+    for v, b in zip(value[:-1], ups, strict=True):
+        if at_least:
+            result = bdd.ite(v, ~b | result, ~b & result)
+        else:
+            result = bdd.ite(v, b & result, b | result)
+    sign = value[-1]
+    return ~sign & result if at_least else sign | result
 
 
 def _successor_range(
