@@ -23,7 +23,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from mas_bdd.abstraction.dynamics import Dynamics
-from mas_bdd.abstraction.grid import SNAP, Grid, quantise
+from mas_bdd.abstraction.grid import NOISE, SNAP, Grid
 from mas_bdd.abstraction.labelling import Region
 from mas_bdd.symbolic import BDDNode, Context, IntVar
 from mas_bdd.symbolic.context import Tabulator, bits_needed
@@ -54,9 +54,13 @@ def successor_table(
     """Successor cell ranges of every pair of an input and a cell of ``cells`` (a range of
     flat cell indices, all by default), computed at once with numpy."""
     lo, hi = _reach_ranges(grid, inputs, dynamics, grid.centres_of(cells))
-    ranges = [_on_grid(grid, d, lo[..., d], hi[..., d]) for d in range(grid.dim)]
-    lo, hi, ok = (np.stack(parts, axis=-1) for parts in zip(*ranges, strict=True))
-    return SuccessorTable(lo=lo, hi=hi, admissible=ok.all(axis=-1))
+    out_lo = np.empty(lo.shape, dtype=np.int64)
+    out_hi = np.empty(lo.shape, dtype=np.int64)
+    admissible = np.ones(lo.shape[:-1], dtype=bool)
+    for d in range(grid.dim):
+        out_lo[..., d], out_hi[..., d], ok = _on_grid(grid, d, lo[..., d], hi[..., d])
+        admissible &= ok
+    return SuccessorTable(lo=out_lo, hi=out_hi, admissible=admissible)
 
 
 def _reach_ranges(
@@ -70,12 +74,30 @@ def _reach_ranges(
     boxes = dynamics.reach_boxes(centres - SNAP * eta, eta, inputs)
     if not (np.isfinite(boxes.lo).all() and np.isfinite(boxes.hi).all()):
         raise ValueError("the dynamics produced a non-finite reach set (NaN or infinity)")
-    s_lo = quantise(grid.to_cells(boxes.lo))
-    s_hi = quantise(grid.to_cells(boxes.hi))
-    lo = np.floor(s_lo)
+    lo = _quantised_cells(grid, boxes.lo)
+    np.floor(lo, out=lo)
+    s_hi = _quantised_cells(grid, boxes.hi)
     hi_closed = np.broadcast_to(boxes.hi_closed, s_hi.shape)
-    hi = np.where(hi_closed, np.floor(s_hi), np.ceil(s_hi) - 1)
-    return lo, np.maximum(hi, lo)  # a degenerate open interval still contains its cell
+    hi = np.floor(s_hi)
+    if not hi_closed.all():  # open above: the cell below an edge the bound lies on
+        np.ceil(s_hi, out=s_hi)
+        s_hi -= 1
+        np.copyto(hi, s_hi, where=~hi_closed)
+    np.maximum(hi, lo, out=hi)  # a degenerate open interval still contains its cell
+    return lo, hi
+
+
+def _quantised_cells(grid: Grid, points: np.ndarray) -> np.ndarray:
+    """``quantise(grid.to_cells(points))`` in a fresh array with the same float
+    operations in the same order, in place where the formula allocates."""
+    cells = np.subtract(points, grid.edge, dtype=float)
+    cells /= np.asarray(grid.eta)
+    cells += SNAP
+    nearest = np.round(cells)
+    gap = np.subtract(cells, nearest)
+    np.abs(gap, out=gap)
+    np.copyto(cells, nearest, where=gap < NOISE)
+    return cells
 
 
 def _on_grid(
