@@ -130,6 +130,9 @@ class SymbolicModel:
     """Conjuncts of ``transitions``, each with the pre-state variables whose post-state
     copies no later conjunct mentions (an early-quantification schedule for
     predecessors); empty: ``transitions`` alone, with every ``x``."""
+    deterministic: bool | None = None
+    """Whether every admissible (cell, input) has one successor cell; None: not known
+    (the game then counts)."""
 
     def schedule(self) -> tuple[tuple[BDDNode, tuple[IntVar, ...]], ...]:
         """:attr:`parts`, or ``transitions`` with all of ``x`` when there are none."""
@@ -156,7 +159,8 @@ class SymbolicModel:
         clear = self.ctx.tabulator([self.u, *self.x]).table(~blocked)
         return replace(self, transitions=self.transitions & clear,
                        admissible=self.admissible & clear,
-                       parts=(*self.schedule(), (clear, ())))
+                       parts=(*self.schedule(), (clear, ())),
+                       deterministic=True if self.deterministic else None)
 
     def cell_predicate(self, mask: np.ndarray) -> BDDNode:
         """The set of cells where a boolean array of shape ``grid.shape`` is true."""
@@ -198,11 +202,14 @@ class SymbolicModel:
                 ctx, grid, inputs, dynamics, x, u, invariant)
             return cls(ctx, grid, inputs, dynamics, tuple(x), u, transitions, admissible, parts)
         transitions = admissible = ctx.false
+        deterministic = True
         for ks, rows in blocks(ctx, grid, x, u, chunk, one_input=True):
-            part, adm = _block_relation(ctx, grid, inputs, dynamics, x, u, ks, rows)
+            part, adm, single = _block_relation(ctx, grid, inputs, dynamics, x, u, ks, rows)
             transitions |= part
             admissible |= adm
-        return cls(ctx, grid, inputs, dynamics, tuple(x), u, transitions, admissible)
+            deterministic &= single
+        return cls(ctx, grid, inputs, dynamics, tuple(x), u, transitions, admissible,
+                   deterministic=deterministic)
 
 
 def blocks(
@@ -241,8 +248,9 @@ def _block_relation(
     u: IntVar,
     ks: slice,
     rows: slice,
-) -> tuple[BDDNode, BDDNode]:
-    """F̂ and its admissible set on the inputs ``ks`` and the cells of ``rows``.
+) -> tuple[BDDNode, BDDNode, bool]:
+    """F̂ and its admissible set on the inputs ``ks`` and the cells of ``rows``, and
+    whether each admissible pair there has one successor.
 
     A dimension that does not wrap gets its range as offsets from the cell's own index
     (:func:`_offset_range`), which take few values where the cells move by a few cells;
@@ -269,7 +277,8 @@ def _block_relation(
         parts.append(part)
     if grid.wraps.all():  # nothing ruled out the codes outside the block
         admissible = tab.table(table.admissible.reshape(shape))
-    return _conjoin([admissible, *parts]), admissible
+    single = bool(((table.lo == table.hi).all(axis=-1) | ~table.admissible).all())
+    return _conjoin([admissible, *parts]), admissible, single
 
 
 def _shift_invariant_relation(

@@ -50,7 +50,7 @@ def safety(game: Game, safe: BDDNode, progress: Progress | None = None) -> BDDNo
             progress("safety", k, nxt)
         if nxt == z:
             return z
-        keep &= ~game.pre_exists(z & ~nxt)
+        keep &= ~game.pre_exists(z & ~nxt, True)  # keep holds allowed pairs only
         z = nxt
 
 

@@ -99,31 +99,53 @@ class Game:
             self._allowed = w
         return self._allowed
 
-    def pre_forall(self, target: BDDNode) -> BDDNode:
-        """``(s, u)`` all of whose successors lie in ``target`` (vacuous if none)."""
+    def _stages(self, allowed_only: bool) -> list[tuple[BDDNode, list[IntVar]]]:
+        """The relational-product stages of every player, last player first, with the
+        post-state variables each quantifies.  With ``allowed_only`` the caller keeps
+        only pairs of :meth:`allowed`, which implies every stage that mentions no
+        post-state variable (e.g. admissibility as its own conjunct): those conjuncts
+        factor out of the quantifiers and are left out."""
+        key = "_stages_allowed" if allowed_only else "_stages_all"
+        found = self.__dict__.get(key)
+        if found is None:
+            ctx = self.ctx
+            posts = {v.name for v in self.post_vars}
+            found = []
+            for p in reversed(self.players):
+                for rel, vs in p.schedule():
+                    if allowed_only and not vs and not ctx.support_vars(rel) & posts:
+                        continue
+                    found.append((rel, [ctx.post(v) for v in vs]))
+            self.__dict__[key] = found
+        return found
+
+    def pre_forall(self, target: BDDNode, allowed_only: bool = False) -> BDDNode:
+        """``(s, u)`` all of whose successors lie in ``target`` (vacuous if none); with
+        ``allowed_only`` right on the pairs of :meth:`allowed` only (see
+        :meth:`_stages`)."""
         ctx = self.ctx
         bad = ~ctx.prime(target, self.state_vars)
-        for p in reversed(self.players):
-            for rel, vs in p.schedule():
-                bad = ctx.and_exists(rel, bad, [ctx.post(v) for v in vs])
+        for rel, posts in self._stages(allowed_only):
+            bad = ctx.and_exists(rel, bad, posts)
         return ~bad
 
-    def pre_exists(self, target: BDDNode) -> BDDNode:
-        """``(s, u)`` with some successor in ``target``."""
+    def pre_exists(self, target: BDDNode, allowed_only: bool = False) -> BDDNode:
+        """``(s, u)`` with some successor in ``target``; with ``allowed_only`` right on
+        the pairs of :meth:`allowed` only (see :meth:`_stages`)."""
         ctx = self.ctx
         w = ctx.prime(target, self.state_vars)
-        for p in reversed(self.players):
-            for rel, vs in p.schedule():
-                w = ctx.and_exists(rel, w, [ctx.post(v) for v in vs])
+        for rel, posts in self._stages(allowed_only):
+            w = ctx.and_exists(rel, w, posts)
         return w
 
     def cpre(self, target: BDDNode) -> BDDNode:
         """Controllable predecessor: states with an allowed input forced into ``target``."""
-        return self.ctx.and_exists(self.pre_forall(target), self.allowed(), self.input_vars)
+        return self.ctx.and_exists(self.pre_forall(target, True), self.allowed(),
+                                   self.input_vars)
 
     def enforcing(self, target: BDDNode) -> BDDNode:
         """``(s, u)``: allowed inputs whose successors all lie in ``target``."""
-        return self.pre_forall(target) & self.allowed()
+        return self.pre_forall(target, True) & self.allowed()
 
     def entering(self, known: BDDNode, frontier: BDDNode, care: BDDNode) -> BDDNode:
         """``(s, u)``: states of ``care`` outside ``known`` with the allowed inputs that
@@ -136,13 +158,13 @@ class Game:
         candidates = care & ~known
         if self.deterministic:
             # one successor: it lies in ``known`` iff it lies in the newest layer
-            return candidates & self.pre_exists(frontier) & self.allowed()
+            return candidates & self.pre_exists(frontier, True) & self.allowed()
         return candidates & self.enforcing(known)
 
     def grow(self, known: BDDNode, frontier: BDDNode, care: BDDNode) -> BDDNode:
         """States of ``care`` outside ``known`` that can be forced into ``known``."""
         candidates = care & ~known
         if self.deterministic:
-            good = candidates & self.pre_exists(frontier)
+            good = candidates & self.pre_exists(frontier, True)
             return self.ctx.and_exists(good, self.allowed(), self.input_vars)
         return candidates & self.cpre(known)

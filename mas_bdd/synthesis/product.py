@@ -100,7 +100,10 @@ class ProductAgent:
         stages = None
         if big > STAGE_NODES and big > 2 * parts:
             stages = ((self.delta, (self.q,)), *self.model.schedule())
-        return Player(self.state, (self.model.u,), self.transitions, stages=stages)
+        # a model with two successors somewhere has them at every automaton state too
+        # (the automaton is complete): no need to count
+        known = False if self.model.deterministic is False else None
+        return Player(self.state, (self.model.u,), self.transitions, known, stages=stages)
 
     def letter(self, cell: Mapping[IntVar, int], point: Mapping[str, bool]) -> dict[str, bool]:
         """The letter the product reads in a cell: each atom's abstract value, and where
