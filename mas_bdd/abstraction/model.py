@@ -272,11 +272,15 @@ def _block_relation(
         index = (np.arange(shape[1 + d]) + start[1 + d]).reshape(
             (1,) * (1 + d) + (-1,) + (1,) * (grid.dim - 1 - d))
         ok = (lo >= 0) & (hi < var.card)
-        inside, part = _offset_range(ctx, tab, var, lo - index, hi - index, ok)
+        inside, part = _offset_range(ctx, [u, *x], shape, start, var, lo - index,
+                                     hi - index, ok)
         admissible &= inside
         parts.append(part)
     if grid.wraps.all():  # nothing ruled out the codes outside the block
         admissible = tab.table(table.admissible.reshape(shape))
+    else:  # a diagram over fewer variables is true beyond the block on the others
+        for v, n, s in zip([u, *x], shape, start, strict=True):
+            admissible &= ctx.tabulator([v], (n,), (s,)).table(np.ones(n, dtype=bool))
     single = bool(((table.lo == table.hi).all(axis=-1) | ~table.admissible).all())
     return _conjoin([admissible, *parts]), admissible, single
 
@@ -385,16 +389,19 @@ def _conjoin(fs: list[BDDNode]) -> BDDNode:
 
 
 def _offset_range(
-    ctx: Context, tab: Tabulator, var: IntVar, low: np.ndarray, high: np.ndarray,
-    ok: np.ndarray,
+    ctx: Context, vars_: Sequence[IntVar], shape: Sequence[int], start: Sequence[int],
+    var: IntVar, low: np.ndarray, high: np.ndarray, ok: np.ndarray,
 ) -> tuple[BDDNode, BDDNode]:
     """Where ``ok`` holds, and ``var' − var`` in ``low .. high`` there (offsets in cells,
-    arrays shaped like ``tab``'s block; anything where ``ok`` fails).
+    arrays over the block ``shape`` at ``start`` of ``vars_``; anything where ``ok``
+    fails, and the codes beyond the block are left to the caller).
 
     One diagram of the offset pairs over (u, x) gives ``ok`` and both offsets as
     bit-vectors of few bits (the cells move by a few cells), and the difference
     ``var' − var``, small BDDs over the two variables alone, is compared with them: no
     vector spells the absolute bounds, whose low bits are complex functions of the cell.
+    The diagram leaves out the variables the offsets do not depend on (a dimension
+    that moves on its own, as in DC-DC's first mode).
     """
     if not ok.any():
         return ctx.false, ctx.true
@@ -402,6 +409,16 @@ def _offset_range(
     b_min, b_max = int(high[ok].min()), int(high[ok].max())
     width = b_max - b_min + 1
     key = np.where(ok, (low - a_min) * width + (high - b_min), -1)
+    kept = []
+    for axis in range(key.ndim):
+        first = key.take([0], axis=axis)
+        if key.shape[axis] > 1 and (key == first).all():
+            key = first
+        else:
+            kept.append(axis)
+    key = key.reshape([key.shape[a] for a in kept])
+    tab = ctx.tabulator([vars_[a] for a in kept], [shape[a] for a in kept],
+                        [start[a] for a in kept])
     diagram = tab.diagram(key, pad=-1)
     real = diagram.leaves >= 0
     common = diagram.leaves[real][0]  # the don't-care leaf takes a real one's offsets
