@@ -195,6 +195,8 @@ class Continuous:
         radius = self.radius(eta, inputs)[:, None, :]
         lo = np.empty((len(inputs), len(centres), n))
         chunk = max(1, CHUNK_POINTS // max(1, len(inputs)))
+        if self.affine is not None:  # no RK4 stages to hold: one pass, one expm
+            chunk = max(1, len(centres))
         for start in range(0, len(centres), chunk):
             part = centres[None, start : start + chunk]
             lo[:, start : start + chunk] = self._flow(part, inputs[:, None, :])

@@ -49,11 +49,15 @@ class SuccessorTable:
 
 
 def successor_table(
-    grid: Grid, inputs: np.ndarray, dynamics: Dynamics, cells: slice = slice(None)
+    grid: Grid, inputs: np.ndarray, dynamics: Dynamics, cells: slice = slice(None),
+    centres: np.ndarray | None = None,
 ) -> SuccessorTable:
     """Successor cell ranges of every pair of an input and a cell of ``cells`` (a range of
-    flat cell indices, all by default), computed at once with numpy."""
-    lo, hi = _reach_ranges(grid, inputs, dynamics, grid.centres_of(cells))
+    flat cell indices, all by default), computed at once with numpy; ``centres``: those
+    cells' centres if already known."""
+    if centres is None:
+        centres = grid.centres_of(cells)
+    lo, hi = _reach_ranges(grid, inputs, dynamics, centres)
     out_lo = np.empty(lo.shape, dtype=np.int64)
     out_hi = np.empty(lo.shape, dtype=np.int64)
     admissible = np.ones(lo.shape[:-1], dtype=bool)
@@ -203,8 +207,15 @@ class SymbolicModel:
             return cls(ctx, grid, inputs, dynamics, tuple(x), u, transitions, admissible, parts)
         transitions = admissible = ctx.false
         deterministic = True
+        row = grid.num_cells // grid.shape[0]
+        centres: dict[tuple[int, int], np.ndarray] = {}  # of each row block, for every input
         for ks, rows in blocks(ctx, grid, x, u, chunk, one_input=True):
-            part, adm, single = _block_relation(ctx, grid, inputs, dynamics, x, u, ks, rows)
+            span = (rows.start, rows.stop)
+            if span not in centres:
+                centres.clear()
+                centres[span] = grid.centres_of(slice(rows.start * row, rows.stop * row))
+            part, adm, single = _block_relation(ctx, grid, inputs, dynamics, x, u, ks, rows,
+                                                centres[span])
             transitions |= part
             admissible |= adm
             deterministic &= single
@@ -234,9 +245,12 @@ def blocks(
         free[top.name] -= 1
         space >>= 1
     k_step, r_step = 1 << free[u.name], 1 << free[x[0].name]
-    for k in range(0, u.card, k_step):
-        for r in range(0, grid.shape[0], r_step):
-            yield slice(k, min(k + k_step, u.card)), slice(r, min(r + r_step, grid.shape[0]))
+    ks = [slice(k, min(k + k_step, u.card)) for k in range(0, u.card, k_step)]
+    rows = [slice(r, min(r + r_step, grid.shape[0])) for r in range(0, grid.shape[0], r_step)]
+    if level(u.bits[0]) < level(x[0].bits[0]):
+        yield from itertools.product(ks, rows)
+    else:  # the rows first: their top bits lie above the inputs'
+        yield from ((k, r) for r, k in itertools.product(rows, ks))
 
 
 def _block_relation(
@@ -248,6 +262,7 @@ def _block_relation(
     u: IntVar,
     ks: slice,
     rows: slice,
+    centres: np.ndarray | None = None,
 ) -> tuple[BDDNode, BDDNode, bool]:
     """F̂ and its admissible set on the inputs ``ks`` and the cells of ``rows``, and
     whether each admissible pair there has one successor.
@@ -257,7 +272,8 @@ def _block_relation(
     a periodic one as absolute bounds (:func:`_successor_range`).
     """
     row = grid.num_cells // grid.shape[0]
-    table = successor_table(grid, inputs[ks], dynamics, slice(rows.start * row, rows.stop * row))
+    table = successor_table(grid, inputs[ks], dynamics, slice(rows.start * row, rows.stop * row),
+                            centres)
     shape = (ks.stop - ks.start, rows.stop - rows.start, *grid.shape[1:])
     start = (ks.start, rows.start, *(0,) * (grid.dim - 1))
     tab = ctx.tabulator([u, *x], shape, start)
