@@ -80,13 +80,15 @@ def _reach_ranges(
         raise ValueError("the dynamics produced a non-finite reach set (NaN or infinity)")
     lo = _quantised_cells(grid, boxes.lo)
     np.floor(lo, out=lo)
-    s_hi = _quantised_cells(grid, boxes.hi)
-    hi_closed = np.broadcast_to(boxes.hi_closed, s_hi.shape)
-    hi = np.floor(s_hi)
-    if not hi_closed.all():  # open above: the cell below an edge the bound lies on
-        np.ceil(s_hi, out=s_hi)
-        s_hi -= 1
-        np.copyto(hi, s_hi, where=~hi_closed)
+    hi = _quantised_cells(grid, boxes.hi)
+    hi_closed = np.broadcast_to(boxes.hi_closed, hi.shape)
+    if hi_closed.all():
+        np.floor(hi, out=hi)
+    elif not hi_closed.any():  # open above: the cell below an edge the bound lies on
+        np.ceil(hi, out=hi)
+        hi -= 1
+    else:
+        hi = np.where(hi_closed, np.floor(hi), np.ceil(hi) - 1)
     np.maximum(hi, lo, out=hi)  # a degenerate open interval still contains its cell
     return lo, hi
 
@@ -421,14 +423,22 @@ def _offset_range(
     """
     if not ok.any():
         return ctx.false, ctx.true
-    a_min, a_max = int(low[ok].min()), int(low[ok].max())
-    b_min, b_max = int(high[ok].min()), int(high[ok].max())
+    chosen = low[ok]
+    a_min, a_max = int(chosen.min()), int(chosen.max())
+    chosen = high[ok]
+    b_min, b_max = int(chosen.min()), int(chosen.max())
     width = b_max - b_min + 1
-    key = np.where(ok, (low - a_min) * width + (high - b_min), -1)
+    key = low - a_min
+    key *= width
+    key += high
+    key -= b_min
+    key[~ok] = -1
     kept = []
     for axis in range(key.ndim):
+        n = key.shape[axis]
         first = key.take([0], axis=axis)
-        if key.shape[axis] > 1 and (key == first).all():
+        if n > 1 and np.array_equal(first, key.take([n - 1], axis=axis)) \
+                and (key == first).all():
             key = first
         else:
             kept.append(axis)
