@@ -9,6 +9,7 @@ cells in between both values are possible letters).
 
 from __future__ import annotations
 
+import dataclasses
 import gc
 import itertools
 
@@ -147,6 +148,12 @@ def test_product_relation_matches_explicit_product(formula, kind, q_first, ambig
     player = prod.player()
     assert player.state == prod.state and player.inputs == (model.u,)
     assert set(ctx.values(prod.accepting, [q])) == {(s,) for s in aut.accepting_states()}
+    # the player's admissible set, from the model's, is the quantified relation's
+    exact = ctx.exist(prod.transitions, [*model.x_post, qp])
+    assert player.admissible is None or player.admissible == exact
+    # and its determinism, when given, is the counted one
+    counted = dataclasses.replace(player, deterministic=None).is_deterministic(ctx)
+    assert player.deterministic in (None, counted)
 
 
 @pytest.mark.parametrize("ambiguous", [False, True])

@@ -30,6 +30,7 @@ class Player:
     transitions: BDDNode
     deterministic: bool | None = None
     stages: tuple[tuple[BDDNode, tuple[IntVar, ...]], ...] | None = None
+    admissible: BDDNode | None = None  # ∃ post-state. T, when the maker knows it
 
     def schedule(self) -> tuple[tuple[BDDNode, list[IntVar]], ...]:
         """Conjuncts of ``T`` with the post-state variables to quantify along each, in
@@ -93,7 +94,10 @@ class Game:
             ctx = self.ctx
             w = ctx.valid(self.input_vars)
             for p in self.players:
-                w &= ctx.exist(p.transitions, [ctx.post(v) for v in p.state])
+                if p.admissible is not None:
+                    w &= p.admissible
+                else:
+                    w &= ctx.exist(p.transitions, [ctx.post(v) for v in p.state])
             for c in self.constraints:
                 w &= c
             self._allowed = w

@@ -103,7 +103,19 @@ class ProductAgent:
         # a model with two successors somewhere has them at every automaton state too
         # (the automaton is complete): no need to count
         known = False if self.model.deterministic is False else None
-        return Player(self.state, (self.model.u,), self.transitions, known, stages=stages)
+        return Player(self.state, (self.model.u,), self.transitions, known, stages=stages,
+                      admissible=self._admissible())
+
+    def _admissible(self) -> BDDNode | None:
+        """``∃x', q'. T ∧ Δ`` from the model's admissible set: ``∃q'. Δ`` is the set of
+        valid automaton states wherever the automaton is complete, and when it does not
+        depend on the successor cell, ``∃x'. T ∧ ∃q'. Δ = (∃x'. T) ∧ ∃q'. Δ``; None
+        otherwise (the game quantifies the product relation)."""
+        ctx = self.ctx
+        some = ctx.exist(self.delta, [ctx.post(self.q)])
+        if ctx.support_vars(some) & {v.name for v in self.model.x_post}:
+            return None
+        return self.model.admissible & some
 
     def letter(self, cell: Mapping[IntVar, int], point: Mapping[str, bool]) -> dict[str, bool]:
         """The letter the product reads in a cell: each atom's abstract value, and where
