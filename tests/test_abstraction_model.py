@@ -548,6 +548,26 @@ def test_offset_comparators_are_exact(card):
                     assert (ctx.restrict(le, cell) == ctx.true) == (want <= e[i]), (c, i, j)
 
 
+@pytest.mark.parametrize("batch", range(3))
+def test_model_knows_whether_it_is_deterministic(batch):
+    """The determinism the model reads off its tables (blocks, or shift-invariant parts)
+    is the one counted from its relation."""
+    from mas_bdd.synthesis.game import Player
+
+    rng = np.random.default_rng(900 + batch)
+    for case in range(12):
+        if case % 2:
+            grid, dyn, inputs = random_affine_case(rng)
+        else:
+            grid = Grid((0.0, 0.0), (3.0, 3.0), (1.0, 1.0))
+            inputs = rng.integers(-2, 3, (3, 2)) * rng.choice([0.5, 1.0])
+            dyn = integrator(1.0)
+        ctx, model = build(grid, inputs, dyn)
+        counted = Player(model.x, (model.u,), model.transitions).is_deterministic(ctx)
+        assert model.deterministic in (None, counted), case
+        assert model.deterministic is not None
+
+
 # ------------------------------------------------------------------------ periodic dimensions
 def angle_grid(n: int) -> Grid:
     """``n`` cells covering one turn ``[-π, π)``."""

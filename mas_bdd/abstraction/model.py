@@ -204,9 +204,10 @@ class SymbolicModel:
             raise ValueError("declared variables do not match the grid and input set")
         invariant = tuple(getattr(dynamics, "invariant", ()))
         if invariant:
-            transitions, admissible, parts = _shift_invariant_relation(
+            transitions, admissible, parts, single = _shift_invariant_relation(
                 ctx, grid, inputs, dynamics, x, u, invariant)
-            return cls(ctx, grid, inputs, dynamics, tuple(x), u, transitions, admissible, parts)
+            return cls(ctx, grid, inputs, dynamics, tuple(x), u, transitions, admissible, parts,
+                       single)
         transitions = admissible = ctx.false
         deterministic = True
         row = grid.num_cells // grid.shape[0]
@@ -311,10 +312,10 @@ def _shift_invariant_relation(
     x: Sequence[IntVar],
     u: IntVar,
     invariant: Sequence[int],
-) -> tuple[BDDNode, BDDNode, tuple[tuple[BDDNode, tuple[IntVar, ...]], ...]]:
-    """F̂, its admissible set and its parts for dynamics that commute with shifts along the
-    ``invariant`` dimensions: the reach boxes of the cells with index 0 there, moved by
-    whole cells, are those of every cell.
+) -> tuple[BDDNode, BDDNode, tuple[tuple[BDDNode, tuple[IntVar, ...]], ...], bool]:
+    """F̂, its admissible set, its parts and whether it is deterministic, for dynamics
+    that commute with shifts along the ``invariant`` dimensions: the reach boxes of the
+    cells with index 0 there, moved by whole cells, are those of every cell.
 
     Each dimension's successor range then depends on the input, the other dimensions
     and (if invariant) its own cell only, so it is tabulated over those alone, and the
@@ -326,6 +327,7 @@ def _shift_invariant_relation(
     lo, hi = _reach_ranges(grid, inputs, dynamics, grid.centre(index))
     parts: dict[int, BDDNode] = {}
     admissible = []
+    wide = ctx.false
     for d, var in enumerate(x):
         low, high = (a[..., d].reshape(len(inputs), *rest_shape) for a in (lo, hi))
         over = [u, *(x[r] for r in rest)]
@@ -336,12 +338,14 @@ def _shift_invariant_relation(
         low, high, ok = _on_grid(grid, d, low, high)
         tab = ctx.tabulator(over)
         admissible.append(tab.table(ok))
+        wide |= tab.table(ok & (low != high))
         low, high = (np.clip(a, 0, var.card - 1) for a in (low, high))
         parts[d] = _successor_range(ctx, tab, ctx.post(var), low, high, bool(grid.wraps[d]))
     adm = _conjoin(admissible)
     order = [*rest, *reversed(invariant)]
     schedule = (*((parts[d], (x[d],)) for d in order), (adm, ()))
-    return _conjoin([adm, *parts.values()]), adm, schedule
+    single = (adm & wide) == ctx.false  # no admissible pair with two cells on a dimension
+    return _conjoin([adm, *parts.values()]), adm, schedule, single
 
 
 def _representatives(
