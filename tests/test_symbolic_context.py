@@ -435,35 +435,3 @@ def test_tabulator_checks():
     tab = ctx.tabulator([x, y], (2, 3), (2, 0))
     assert tab.cube == ~ctx.bdd.var(x.bits[0]) & ctx.bdd.var(x.bits[1])
     assert tab.table(np.ones((2, 3), dtype=bool)) == ctx.in_set(x, [2, 3]) & ctx.valid([y])
-
-
-def test_gathered_level_order_equals_the_transposed_one():
-    """Large blocks are put in level order by a cached gather index: the same diagrams
-    as the padded transpose, for random blocks, variable orders and pad modes."""
-    from mas_bdd.symbolic import context as C
-
-    rng = np.random.default_rng(0)
-    for _ in range(120):
-        ctx = Context()
-        cards = [int(rng.integers(1, 40)) for _ in range(int(rng.integers(1, 4)))]
-        specs = [(f"v{i}", c) for i, c in enumerate(cards)]
-        vs = (ctx.declare_block(specs) if rng.random() < 0.5
-              else [ctx.declare_block([s])[0] for s in specs])
-        if rng.random() < 0.5:
-            vs = vs[::-1]
-        shape = [int(rng.integers(1, v.card + 1)) for v in vs]
-        start = [int(rng.integers(0, v.card - n + 1)) for v, n in zip(vs, shape, strict=True)]
-        tab = ctx.tabulator(vs, shape, start)
-        values = rng.integers(0, 4, shape)
-        for pad in (None, -1, 0):
-            saved = C.GATHER_MIN
-            try:
-                C.GATHER_MIN = 1 << 60
-                a = tab.diagram(values, pad=pad)
-                C.GATHER_MIN = 1
-                b = tab.diagram(values, pad=pad)
-            finally:
-                C.GATHER_MIN = saved
-            assert (a.leaves == b.leaves).all()
-            for (lo1, hi1), (lo2, hi2) in zip(a.levels, b.levels, strict=True):
-                assert (lo1 == lo2).all() and (hi1 == hi2).all()

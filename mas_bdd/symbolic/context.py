@@ -363,12 +363,6 @@ class Context:
         return {b.rsplit("#", 1)[0] for b in self.bdd.support(u)}
 
 
-GATHER_MIN = 1 << 16
-"""Blocks of at least this many entries are put in level order by one gather (cached per
-geometry) instead of a padded copy and a transpose over one axis per bit."""
-_GATHER: dict[tuple, np.ndarray] = {}
-
-
 class Tabulator:
     """Turns dense arrays over a block of values of some variables into BDDs, in bulk.
 
@@ -421,44 +415,6 @@ class Tabulator:
         levels = [ctx.bdd.level_of_var(b) for b in free]
         self._perm = np.argsort(levels)
         self._names = [free[i] for i in self._perm]
-        self._widths = tuple(sum(self._pad[i]) + n for i, n in enumerate(shape))
-
-    def _gather(self, edge: bool) -> np.ndarray:
-        """For every code of the aligned run in level order (the top free bit most
-        significant), the flat index into the block of the entry it reads: the nearest
-        entry of the block for codes outside it (``edge``), else one past the block's
-        last entry (where the pad value goes).  Large blocks of one geometry recur (one
-        per input), so the last few are kept."""
-        key = (self.shape, tuple(self._pad), tuple(self._perm.tolist()), edge)
-        found = _GATHER.get(key)
-        if found is not None:
-            return found
-        total = len(self._perm)
-        code = np.arange(1 << total, dtype=np.int64)
-        offsets = np.cumsum([0, *(w.bit_length() - 1 for w in self._widths)])
-        coords = [np.zeros(1 << total, dtype=np.int64) for _ in self.shape]
-        for j, axis in enumerate(self._perm.tolist()):  # axis: a bit of one variable
-            v = int(np.searchsorted(offsets, axis, side="right")) - 1
-            width = int(offsets[v + 1] - offsets[v])
-            coords[v] |= ((code >> (total - 1 - j)) & 1) << (width - 1 - (axis - offsets[v]))
-        index = np.zeros(1 << total, dtype=np.int64)
-        outside = np.zeros(1 << total, dtype=bool)
-        stride = 1
-        for v in reversed(range(len(self.shape))):
-            c = coords[v] - self._pad[v][0]
-            if edge:
-                np.clip(c, 0, self.shape[v] - 1, out=c)
-            else:
-                outside |= (c < 0) | (c >= self.shape[v])
-            index += c * stride
-            stride *= self.shape[v]
-        if not edge:
-            index[outside] = stride  # one past the block
-        index = index.astype(np.int32 if stride < 1 << 31 else np.int64)
-        if len(_GATHER) >= 4:
-            _GATHER.pop(next(iter(_GATHER)))
-        _GATHER[key] = index
-        return index
 
     def table(self, truth: np.ndarray) -> BDDNode:
         """The set of codes where ``truth`` (shaped like the block) holds; false outside."""
@@ -477,17 +433,10 @@ class Tabulator:
             raise ValueError(f"truth table has shape {values.shape}, expected {self.shape}")
         if not (np.issubdtype(values.dtype, np.integer) or values.dtype == bool):
             raise ValueError(f"a diagram needs integer values, got {values.dtype}")
-        if values.size >= GATHER_MIN:  # one gather, its index shared by like blocks
-            source = values.reshape(-1)
-            if pad is not None:
-                source = np.append(source, np.asarray(pad, dtype=source.dtype))
-            flat = source[self._gather(pad is None)]
-        else:
-            if self._pad:
-                values = (np.pad(values, self._pad, mode="edge") if pad is None else
-                          np.pad(values, self._pad, constant_values=pad))
-            flat = np.transpose(values.reshape((2,) * len(self._names)),
-                                self._perm).reshape(-1)
+        if self._pad:
+            values = (np.pad(values, self._pad, mode="edge") if pad is None else
+                      np.pad(values, self._pad, constant_values=pad))
+        flat = np.transpose(values.reshape((2,) * len(self._names)), self._perm).reshape(-1)
         low, high = int(flat.min()), int(flat.max())
         narrow = np.int32 if low >= -(1 << 30) and high < 1 << 30 else np.int64
         leaves, ids = _distinct(flat.astype(narrow) - narrow(low), high - low + 1)
