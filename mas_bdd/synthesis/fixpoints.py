@@ -75,12 +75,16 @@ def reach_avoid(
     layers = [target]
     moves: list[BDDNode] = []
     frontier = target
+    # the newest layer over the post-state variables, grown by each frontier instead of
+    # renamed whole (a third of the renaming on the vehicle); only the universal
+    # predecessor of nondeterministic games reads it
+    known_post = None if game.deterministic else ctx.prime(target, game.state_vars)
     while True:
         if record:
-            move = game.entering(layers[-1], frontier, safe)
+            move = game.entering(layers[-1], frontier, safe, known_post)
             frontier = ctx.exist(move, game.input_vars)
         else:
-            frontier = game.grow(layers[-1], frontier, safe)
+            frontier = game.grow(layers[-1], frontier, safe, known_post)
         if progress:
             progress("reach", len(layers), frontier)
         if frontier == ctx.false:
@@ -88,6 +92,8 @@ def reach_avoid(
         if record:
             moves.append(move)
         layers.append(layers[-1] | frontier)
+        if known_post is not None:
+            known_post |= ctx.prime(frontier, game.state_vars)
 
 
 def reachability(game: Game, target: BDDNode, progress: Progress | None = None) -> Attractor:

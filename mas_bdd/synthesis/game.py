@@ -123,12 +123,14 @@ class Game:
             self.__dict__[key] = found
         return found
 
-    def pre_forall(self, target: BDDNode, allowed_only: bool = False) -> BDDNode:
+    def pre_forall(self, target: BDDNode, allowed_only: bool = False,
+                   primed: BDDNode | None = None) -> BDDNode:
         """``(s, u)`` all of whose successors lie in ``target`` (vacuous if none); with
         ``allowed_only`` right on the pairs of :meth:`allowed` only (see
-        :meth:`_stages`)."""
+        :meth:`_stages`); ``primed``: ``target`` over the post-state variables, if the
+        caller has it."""
         ctx = self.ctx
-        bad = ~ctx.prime(target, self.state_vars)
+        bad = ~(ctx.prime(target, self.state_vars) if primed is None else primed)
         for rel, posts in self._stages(allowed_only):
             bad = ctx.and_exists(rel, bad, posts)
         return ~bad
@@ -142,16 +144,19 @@ class Game:
             w = ctx.and_exists(rel, w, posts)
         return w
 
-    def cpre(self, target: BDDNode) -> BDDNode:
-        """Controllable predecessor: states with an allowed input forced into ``target``."""
-        return self.ctx.and_exists(self.pre_forall(target, True), self.allowed(),
+    def cpre(self, target: BDDNode, primed: BDDNode | None = None) -> BDDNode:
+        """Controllable predecessor: states with an allowed input forced into ``target``
+        (``primed``: see :meth:`pre_forall`)."""
+        return self.ctx.and_exists(self.pre_forall(target, True, primed), self.allowed(),
                                    self.input_vars)
 
-    def enforcing(self, target: BDDNode) -> BDDNode:
-        """``(s, u)``: allowed inputs whose successors all lie in ``target``."""
-        return self.pre_forall(target, True) & self.allowed()
+    def enforcing(self, target: BDDNode, primed: BDDNode | None = None) -> BDDNode:
+        """``(s, u)``: allowed inputs whose successors all lie in ``target`` (``primed``:
+        see :meth:`pre_forall`)."""
+        return self.pre_forall(target, True, primed) & self.allowed()
 
-    def entering(self, known: BDDNode, frontier: BDDNode, care: BDDNode) -> BDDNode:
+    def entering(self, known: BDDNode, frontier: BDDNode, care: BDDNode,
+                 known_post: BDDNode | None = None) -> BDDNode:
         """``(s, u)``: states of ``care`` outside ``known`` with the allowed inputs that
         force them into ``known``.
 
@@ -163,12 +168,13 @@ class Game:
         if self.deterministic:
             # one successor: it lies in ``known`` iff it lies in the newest layer
             return candidates & self.pre_exists(frontier, True) & self.allowed()
-        return candidates & self.enforcing(known)
+        return candidates & self.enforcing(known, known_post)
 
-    def grow(self, known: BDDNode, frontier: BDDNode, care: BDDNode) -> BDDNode:
+    def grow(self, known: BDDNode, frontier: BDDNode, care: BDDNode,
+             known_post: BDDNode | None = None) -> BDDNode:
         """States of ``care`` outside ``known`` that can be forced into ``known``."""
         candidates = care & ~known
         if self.deterministic:
             good = candidates & self.pre_exists(frontier, True)
             return self.ctx.and_exists(good, self.allowed(), self.input_vars)
-        return candidates & self.cpre(known)
+        return candidates & self.cpre(known, known_post)
