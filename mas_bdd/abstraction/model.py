@@ -23,10 +23,10 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from mas_bdd.abstraction.dynamics import Dynamics
-from mas_bdd.abstraction.grid import SNAP, Grid, quantise
+from mas_bdd.abstraction.grid import NOISE, SNAP, Grid
 from mas_bdd.abstraction.labelling import Region
 from mas_bdd.symbolic import BDDNode, Context, IntVar
-from mas_bdd.symbolic.context import Tabulator
+from mas_bdd.symbolic.context import Tabulator, bits_needed
 
 CHUNK = 1 << 20
 """(input, cell) codes built at once: bounds the memory of the construction (a few
@@ -49,14 +49,22 @@ class SuccessorTable:
 
 
 def successor_table(
-    grid: Grid, inputs: np.ndarray, dynamics: Dynamics, cells: slice = slice(None)
+    grid: Grid, inputs: np.ndarray, dynamics: Dynamics, cells: slice = slice(None),
+    centres: np.ndarray | None = None,
 ) -> SuccessorTable:
     """Successor cell ranges of every pair of an input and a cell of ``cells`` (a range of
-    flat cell indices, all by default), computed at once with numpy."""
-    lo, hi = _reach_ranges(grid, inputs, dynamics, grid.centres_of(cells))
-    ranges = [_on_grid(grid, d, lo[..., d], hi[..., d]) for d in range(grid.dim)]
-    lo, hi, ok = (np.stack(parts, axis=-1) for parts in zip(*ranges, strict=True))
-    return SuccessorTable(lo=lo, hi=hi, admissible=ok.all(axis=-1))
+    flat cell indices, all by default), computed at once with numpy; ``centres``: those
+    cells' centres if already known."""
+    if centres is None:
+        centres = grid.centres_of(cells)
+    lo, hi = _reach_ranges(grid, inputs, dynamics, centres)
+    out_lo = np.empty(lo.shape, dtype=np.int64)
+    out_hi = np.empty(lo.shape, dtype=np.int64)
+    admissible = np.ones(lo.shape[:-1], dtype=bool)
+    for d in range(grid.dim):
+        out_lo[..., d], out_hi[..., d], ok = _on_grid(grid, d, lo[..., d], hi[..., d])
+        admissible &= ok
+    return SuccessorTable(lo=out_lo, hi=out_hi, admissible=admissible)
 
 
 def _reach_ranges(
@@ -70,12 +78,32 @@ def _reach_ranges(
     boxes = dynamics.reach_boxes(centres - SNAP * eta, eta, inputs)
     if not (np.isfinite(boxes.lo).all() and np.isfinite(boxes.hi).all()):
         raise ValueError("the dynamics produced a non-finite reach set (NaN or infinity)")
-    s_lo = quantise(grid.to_cells(boxes.lo))
-    s_hi = quantise(grid.to_cells(boxes.hi))
-    lo = np.floor(s_lo)
-    hi_closed = np.broadcast_to(boxes.hi_closed, s_hi.shape)
-    hi = np.where(hi_closed, np.floor(s_hi), np.ceil(s_hi) - 1)
-    return lo, np.maximum(hi, lo)  # a degenerate open interval still contains its cell
+    lo = _quantised_cells(grid, boxes.lo)
+    np.floor(lo, out=lo)
+    hi = _quantised_cells(grid, boxes.hi)
+    hi_closed = np.broadcast_to(boxes.hi_closed, hi.shape)
+    if hi_closed.all():
+        np.floor(hi, out=hi)
+    elif not hi_closed.any():  # open above: the cell below an edge the bound lies on
+        np.ceil(hi, out=hi)
+        hi -= 1
+    else:
+        hi = np.where(hi_closed, np.floor(hi), np.ceil(hi) - 1)
+    np.maximum(hi, lo, out=hi)  # a degenerate open interval still contains its cell
+    return lo, hi
+
+
+def _quantised_cells(grid: Grid, points: np.ndarray) -> np.ndarray:
+    """``quantise(grid.to_cells(points))`` in a fresh array with the same float
+    operations in the same order, in place where the formula allocates."""
+    cells = np.subtract(points, grid.edge, dtype=float)
+    cells /= np.asarray(grid.eta)
+    cells += SNAP
+    nearest = np.round(cells)
+    gap = np.subtract(cells, nearest)
+    np.abs(gap, out=gap)
+    np.copyto(cells, nearest, where=gap < NOISE)
+    return cells
 
 
 def _on_grid(
@@ -108,6 +136,9 @@ class SymbolicModel:
     """Conjuncts of ``transitions``, each with the pre-state variables whose post-state
     copies no later conjunct mentions (an early-quantification schedule for
     predecessors); empty: ``transitions`` alone, with every ``x``."""
+    deterministic: bool | None = None
+    """Whether every admissible (cell, input) has one successor cell; None: not known
+    (the game then counts)."""
 
     def schedule(self) -> tuple[tuple[BDDNode, tuple[IntVar, ...]], ...]:
         """:attr:`parts`, or ``transitions`` with all of ``x`` when there are none."""
@@ -134,7 +165,8 @@ class SymbolicModel:
         clear = self.ctx.tabulator([self.u, *self.x]).table(~blocked)
         return replace(self, transitions=self.transitions & clear,
                        admissible=self.admissible & clear,
-                       parts=(*self.schedule(), (clear, ())))
+                       parts=(*self.schedule(), (clear, ())),
+                       deterministic=True if self.deterministic else None)
 
     def cell_predicate(self, mask: np.ndarray) -> BDDNode:
         """The set of cells where a boolean array of shape ``grid.shape`` is true."""
@@ -172,30 +204,43 @@ class SymbolicModel:
             raise ValueError("declared variables do not match the grid and input set")
         invariant = tuple(getattr(dynamics, "invariant", ()))
         if invariant:
-            transitions, admissible, parts = _shift_invariant_relation(
+            transitions, admissible, parts, single = _shift_invariant_relation(
                 ctx, grid, inputs, dynamics, x, u, invariant)
-            return cls(ctx, grid, inputs, dynamics, tuple(x), u, transitions, admissible, parts)
+            return cls(ctx, grid, inputs, dynamics, tuple(x), u, transitions, admissible, parts,
+                       single)
         transitions = admissible = ctx.false
-        for ks, rows in blocks(ctx, grid, x, u, chunk):
-            part, adm = _block_relation(ctx, grid, inputs, dynamics, x, u, ks, rows)
+        deterministic = True
+        row = grid.num_cells // grid.shape[0]
+        centres: dict[tuple[int, int], np.ndarray] = {}  # of each row block, for every input
+        for ks, rows in blocks(ctx, grid, x, u, chunk, one_input=True):
+            span = (rows.start, rows.stop)
+            if span not in centres:
+                centres.clear()
+                centres[span] = grid.centres_of(slice(rows.start * row, rows.stop * row))
+            part, adm, single = _block_relation(ctx, grid, inputs, dynamics, x, u, ks, rows,
+                                                centres[span])
             transitions |= part
             admissible |= adm
-        return cls(ctx, grid, inputs, dynamics, tuple(x), u, transitions, admissible)
+            deterministic &= single
+        return cls(ctx, grid, inputs, dynamics, tuple(x), u, transitions, admissible,
+                   deterministic=deterministic)
 
 
 def blocks(
-    ctx: Context, grid: Grid, x: Sequence[IntVar], u: IntVar, chunk: int
+    ctx: Context, grid: Grid, x: Sequence[IntVar], u: IntVar, chunk: int,
+    one_input: bool = False,
 ) -> Iterator[tuple[slice, slice]]:
     """Aligned blocks of input codes and of first-dimension cells ("rows") whose padded
     (input, cell) code space stays within ``chunk`` where it can (one row at least).
 
     The blocks fix the top bits of ``u`` and ``x[0]``, highest level first: blocks that
-    differ high in the order share no nodes, so joining their relations is cheap.
+    differ high in the order share no nodes, so joining their relations is cheap.  With
+    ``one_input`` every block holds one input (all of ``u`` fixed).
     """
     if chunk < 1:
         raise ValueError(f"chunk must be positive, got {chunk}")
-    free = {u.name: u.nbits, x[0].name: x[0].nbits}
-    space = 1 << (u.nbits + sum(v.nbits for v in x))
+    free = {u.name: 0 if one_input else u.nbits, x[0].name: x[0].nbits}
+    space = 1 << (free[u.name] + sum(v.nbits for v in x))
     level = ctx.bdd.level_of_var
     while space > chunk and any(free.values()):
         top = min((v for v in (u, x[0]) if free[v.name]),
@@ -203,9 +248,12 @@ def blocks(
         free[top.name] -= 1
         space >>= 1
     k_step, r_step = 1 << free[u.name], 1 << free[x[0].name]
-    for k in range(0, u.card, k_step):
-        for r in range(0, grid.shape[0], r_step):
-            yield slice(k, min(k + k_step, u.card)), slice(r, min(r + r_step, grid.shape[0]))
+    ks = [slice(k, min(k + k_step, u.card)) for k in range(0, u.card, k_step)]
+    rows = [slice(r, min(r + r_step, grid.shape[0])) for r in range(0, grid.shape[0], r_step)]
+    if level(u.bits[0]) < level(x[0].bits[0]):
+        yield from itertools.product(ks, rows)
+    else:  # the rows first: their top bits lie above the inputs'
+        yield from ((k, r) for r, k in itertools.product(rows, ks))
 
 
 def _block_relation(
@@ -217,18 +265,43 @@ def _block_relation(
     u: IntVar,
     ks: slice,
     rows: slice,
-) -> tuple[BDDNode, BDDNode]:
-    """F̂ and its admissible set on the inputs ``ks`` and the cells of ``rows``."""
+    centres: np.ndarray | None = None,
+) -> tuple[BDDNode, BDDNode, bool]:
+    """F̂ and its admissible set on the inputs ``ks`` and the cells of ``rows``, and
+    whether each admissible pair there has one successor.
+
+    A dimension that does not wrap gets its range as offsets from the cell's own index
+    (:func:`_offset_range`), which take few values where the cells move by a few cells;
+    a periodic one as absolute bounds (:func:`_successor_range`).
+    """
     row = grid.num_cells // grid.shape[0]
-    table = successor_table(grid, inputs[ks], dynamics, slice(rows.start * row, rows.stop * row))
+    table = successor_table(grid, inputs[ks], dynamics, slice(rows.start * row, rows.stop * row),
+                            centres)
     shape = (ks.stop - ks.start, rows.stop - rows.start, *grid.shape[1:])
-    tab = ctx.tabulator([u, *x], shape, (ks.start, rows.start, *(0,) * (grid.dim - 1)))
-    admissible = tab.table(table.admissible.reshape(shape))
-    parts = [admissible]
+    start = (ks.start, rows.start, *(0,) * (grid.dim - 1))
+    tab = ctx.tabulator([u, *x], shape, start)
+    admissible = tab.cube
+    parts = []
     for d, var in enumerate(x):
-        lo, hi = (np.clip(a[:, :, d], 0, var.card - 1).reshape(shape) for a in (table.lo, table.hi))
-        parts.append(_successor_range(ctx, tab, ctx.post(var), lo, hi, bool(grid.wraps[d])))
-    return _conjoin(parts), admissible
+        lo, hi = (a[:, :, d].reshape(shape) for a in (table.lo, table.hi))
+        if grid.wraps[d]:
+            lo, hi = (np.clip(a, 0, var.card - 1) for a in (lo, hi))
+            parts.append(_successor_range(ctx, tab, ctx.post(var), lo, hi, True))
+            continue
+        index = (np.arange(shape[1 + d]) + start[1 + d]).reshape(
+            (1,) * (1 + d) + (-1,) + (1,) * (grid.dim - 1 - d))
+        ok = (lo >= 0) & (hi < var.card)
+        inside, part = _offset_range(ctx, [u, *x], shape, start, var, lo - index,
+                                     hi - index, ok)
+        admissible &= inside
+        parts.append(part)
+    if grid.wraps.all():  # nothing ruled out the codes outside the block
+        admissible = tab.table(table.admissible.reshape(shape))
+    else:  # a diagram over fewer variables is true beyond the block on the others
+        for v, n, s in zip([u, *x], shape, start, strict=True):
+            admissible &= ctx.tabulator([v], (n,), (s,)).table(np.ones(n, dtype=bool))
+    single = bool(((table.lo == table.hi).all(axis=-1) | ~table.admissible).all())
+    return _conjoin([admissible, *parts]), admissible, single
 
 
 def _shift_invariant_relation(
@@ -239,10 +312,10 @@ def _shift_invariant_relation(
     x: Sequence[IntVar],
     u: IntVar,
     invariant: Sequence[int],
-) -> tuple[BDDNode, BDDNode, tuple[tuple[BDDNode, tuple[IntVar, ...]], ...]]:
-    """F̂, its admissible set and its parts for dynamics that commute with shifts along the
-    ``invariant`` dimensions: the reach boxes of the cells with index 0 there, moved by
-    whole cells, are those of every cell.
+) -> tuple[BDDNode, BDDNode, tuple[tuple[BDDNode, tuple[IntVar, ...]], ...], bool]:
+    """F̂, its admissible set, its parts and whether it is deterministic, for dynamics
+    that commute with shifts along the ``invariant`` dimensions: the reach boxes of the
+    cells with index 0 there, moved by whole cells, are those of every cell.
 
     Each dimension's successor range then depends on the input, the other dimensions
     and (if invariant) its own cell only, so it is tabulated over those alone, and the
@@ -254,6 +327,7 @@ def _shift_invariant_relation(
     lo, hi = _reach_ranges(grid, inputs, dynamics, grid.centre(index))
     parts: dict[int, BDDNode] = {}
     admissible = []
+    wide = ctx.false
     for d, var in enumerate(x):
         low, high = (a[..., d].reshape(len(inputs), *rest_shape) for a in (lo, hi))
         over = [u, *(x[r] for r in rest)]
@@ -264,12 +338,14 @@ def _shift_invariant_relation(
         low, high, ok = _on_grid(grid, d, low, high)
         tab = ctx.tabulator(over)
         admissible.append(tab.table(ok))
+        wide |= tab.table(ok & (low != high))
         low, high = (np.clip(a, 0, var.card - 1) for a in (low, high))
         parts[d] = _successor_range(ctx, tab, ctx.post(var), low, high, bool(grid.wraps[d]))
     adm = _conjoin(admissible)
     order = [*rest, *reversed(invariant)]
     schedule = (*((parts[d], (x[d],)) for d in order), (adm, ()))
-    return _conjoin([adm, *parts.values()]), adm, schedule
+    single = (adm & wide) == ctx.false  # no admissible pair with two cells on a dimension
+    return _conjoin([adm, *parts.values()]), adm, schedule, single
 
 
 def _representatives(
@@ -332,6 +408,110 @@ def _conjoin(fs: list[BDDNode]) -> BDDNode:
     while len(fs) > 1:
         fs = [fs[i] & fs[i + 1] if i + 1 < len(fs) else fs[i] for i in range(0, len(fs), 2)]
     return fs[0]
+
+
+def _offset_range(
+    ctx: Context, vars_: Sequence[IntVar], shape: Sequence[int], start: Sequence[int],
+    var: IntVar, low: np.ndarray, high: np.ndarray, ok: np.ndarray,
+) -> tuple[BDDNode, BDDNode]:
+    """Where ``ok`` holds, and ``var' − var`` in ``low .. high`` there (offsets in cells,
+    arrays over the block ``shape`` at ``start`` of ``vars_``; anything where ``ok``
+    fails, and the codes beyond the block are left to the caller).
+
+    One diagram of the offset pairs over (u, x) gives ``ok`` and both offsets as
+    bit-vectors of few bits (the cells move by a few cells), and the difference
+    ``var' − var``, small BDDs over the two variables alone, is compared with them: no
+    vector spells the absolute bounds, whose low bits are complex functions of the cell.
+    The diagram leaves out the variables the offsets do not depend on (a dimension
+    that moves on its own, as in DC-DC's first mode).
+    """
+    if not ok.any():
+        return ctx.false, ctx.true
+    chosen = low[ok]
+    a_min, a_max = int(chosen.min()), int(chosen.max())
+    chosen = high[ok]
+    b_min, b_max = int(chosen.min()), int(chosen.max())
+    width = b_max - b_min + 1
+    key = low - a_min
+    key *= width
+    key += high
+    key -= b_min
+    key[~ok] = -1
+    kept = []
+    for axis in range(key.ndim):
+        n = key.shape[axis]
+        first = key.take([0], axis=axis)
+        if n > 1 and np.array_equal(first, key.take([n - 1], axis=axis)) \
+                and (key == first).all():
+            key = first
+        else:
+            kept.append(axis)
+    key = key.reshape([key.shape[a] for a in kept])
+    tab = ctx.tabulator([vars_[a] for a in kept], [shape[a] for a in kept],
+                        [start[a] for a in kept])
+    diagram = tab.diagram(key, pad=-1)
+    real = diagram.leaves >= 0
+    common = diagram.leaves[real][0]  # the don't-care leaf takes a real one's offsets
+    e_low, e_high = np.divmod(np.where(real, diagram.leaves, common), width)
+    inside = diagram.bdd(real)
+    post = ctx.post(var)
+    above = _signed_compare(ctx, _difference(ctx, var, post, a_min),
+                            diagram.vector(e_low, bits_needed(a_max - a_min + 1)), True)
+    below = _signed_compare(ctx, _difference(ctx, var, post, b_min),
+                            diagram.vector(e_high, bits_needed(width)), False)
+    return inside, above & below
+
+
+def _difference(ctx: Context, pre: IntVar, post: IntVar, c: int) -> list[BDDNode]:
+    """The bits, least significant first, of ``post − pre − c`` in two's complement,
+    ``nbits + 2`` wide (enough for ``|c| < 2**nbits``): ripple adders of
+    ``post + ¬pre + (1 − c)``, whose carries over the interleaved bits stay linear."""
+    m = pre.nbits
+    w = m + 2
+    if not -(1 << m) < c < 1 << m:
+        raise ValueError(f"offset {c} is out of range for {m}-bit variables")
+    bdd, false, true = ctx.bdd, ctx.false, ctx.true
+
+    def xor(f: BDDNode, g: BDDNode) -> BDDNode:
+        return bdd.apply("xor", f, g)
+
+    p = [bdd.var(b) for b in reversed(post.bits)] + [false] * (w - m)
+    q = [~bdd.var(b) for b in reversed(pre.bits)] + [true] * (w - m)
+    total, carry = [], false
+    for s, t in zip(p, q, strict=True):
+        total.append(xor(xor(s, t), carry))
+        carry = (s & t) | (carry & xor(s, t))
+    k = (1 - c) % (1 << w)
+    out, carry = [], false
+    for j, s in enumerate(total):
+        if (k >> j) & 1:
+            out.append(~xor(s, carry))
+            carry = s | carry
+        else:
+            out.append(xor(s, carry))
+            carry = s & carry
+    return out
+
+
+def _signed_compare(
+    ctx: Context, value: list[BDDNode], bound: Sequence[BDDNode], at_least: bool
+) -> BDDNode:
+    """``value ≥ bound`` (``at_least``) or ``value ≤ bound``: ``value`` a two's
+    complement bit-vector (least significant bit first), ``bound`` an unsigned one (most
+    significant first, shorter than ``value``); a ripple comparator from the bottom."""
+    bdd = ctx.bdd
+    extra = len(value) - 1 - len(bound)
+    if extra < 0:
+        raise ValueError("the bound needs fewer bits than the value")
+    ups = [*reversed(bound), *(ctx.false,) * extra]
+    result = ctx.true
+    for v, b in zip(value[:-1], ups, strict=True):
+        if at_least:
+            result = bdd.ite(v, ~b | result, ~b & result)
+        else:
+            result = bdd.ite(v, b & result, b | result)
+    sign = value[-1]
+    return ~sign & result if at_least else sign | result
 
 
 def _successor_range(

@@ -30,6 +30,7 @@ class Player:
     transitions: BDDNode
     deterministic: bool | None = None
     stages: tuple[tuple[BDDNode, tuple[IntVar, ...]], ...] | None = None
+    admissible: BDDNode | None = None  # ∃ post-state. T, when the maker knows it
 
     def schedule(self) -> tuple[tuple[BDDNode, list[IntVar]], ...]:
         """Conjuncts of ``T`` with the post-state variables to quantify along each, in
@@ -93,39 +94,69 @@ class Game:
             ctx = self.ctx
             w = ctx.valid(self.input_vars)
             for p in self.players:
-                w &= ctx.exist(p.transitions, [ctx.post(v) for v in p.state])
+                if p.admissible is not None:
+                    w &= p.admissible
+                else:
+                    w &= ctx.exist(p.transitions, [ctx.post(v) for v in p.state])
             for c in self.constraints:
                 w &= c
             self._allowed = w
         return self._allowed
 
-    def pre_forall(self, target: BDDNode) -> BDDNode:
-        """``(s, u)`` all of whose successors lie in ``target`` (vacuous if none)."""
+    def _stages(self, allowed_only: bool) -> list[tuple[BDDNode, list[IntVar]]]:
+        """The relational-product stages of every player, last player first, with the
+        post-state variables each quantifies.  With ``allowed_only`` the caller keeps
+        only pairs of :meth:`allowed`, which implies every stage that mentions no
+        post-state variable (e.g. admissibility as its own conjunct): those conjuncts
+        factor out of the quantifiers and are left out."""
+        key = "_stages_allowed" if allowed_only else "_stages_all"
+        found = self.__dict__.get(key)
+        if found is None:
+            ctx = self.ctx
+            posts = {v.name for v in self.post_vars}
+            found = []
+            for p in reversed(self.players):
+                for rel, vs in p.schedule():
+                    if allowed_only and not vs and not ctx.support_vars(rel) & posts:
+                        continue
+                    found.append((rel, [ctx.post(v) for v in vs]))
+            self.__dict__[key] = found
+        return found
+
+    def pre_forall(self, target: BDDNode, allowed_only: bool = False,
+                   primed: BDDNode | None = None) -> BDDNode:
+        """``(s, u)`` all of whose successors lie in ``target`` (vacuous if none); with
+        ``allowed_only`` right on the pairs of :meth:`allowed` only (see
+        :meth:`_stages`); ``primed``: ``target`` over the post-state variables, if the
+        caller has it."""
         ctx = self.ctx
-        bad = ~ctx.prime(target, self.state_vars)
-        for p in reversed(self.players):
-            for rel, vs in p.schedule():
-                bad = ctx.and_exists(rel, bad, [ctx.post(v) for v in vs])
+        bad = ~(ctx.prime(target, self.state_vars) if primed is None else primed)
+        for rel, posts in self._stages(allowed_only):
+            bad = ctx.and_exists(rel, bad, posts)
         return ~bad
 
-    def pre_exists(self, target: BDDNode) -> BDDNode:
-        """``(s, u)`` with some successor in ``target``."""
+    def pre_exists(self, target: BDDNode, allowed_only: bool = False) -> BDDNode:
+        """``(s, u)`` with some successor in ``target``; with ``allowed_only`` right on
+        the pairs of :meth:`allowed` only (see :meth:`_stages`)."""
         ctx = self.ctx
         w = ctx.prime(target, self.state_vars)
-        for p in reversed(self.players):
-            for rel, vs in p.schedule():
-                w = ctx.and_exists(rel, w, [ctx.post(v) for v in vs])
+        for rel, posts in self._stages(allowed_only):
+            w = ctx.and_exists(rel, w, posts)
         return w
 
-    def cpre(self, target: BDDNode) -> BDDNode:
-        """Controllable predecessor: states with an allowed input forced into ``target``."""
-        return self.ctx.and_exists(self.pre_forall(target), self.allowed(), self.input_vars)
+    def cpre(self, target: BDDNode, primed: BDDNode | None = None) -> BDDNode:
+        """Controllable predecessor: states with an allowed input forced into ``target``
+        (``primed``: see :meth:`pre_forall`)."""
+        return self.ctx.and_exists(self.pre_forall(target, True, primed), self.allowed(),
+                                   self.input_vars)
 
-    def enforcing(self, target: BDDNode) -> BDDNode:
-        """``(s, u)``: allowed inputs whose successors all lie in ``target``."""
-        return self.pre_forall(target) & self.allowed()
+    def enforcing(self, target: BDDNode, primed: BDDNode | None = None) -> BDDNode:
+        """``(s, u)``: allowed inputs whose successors all lie in ``target`` (``primed``:
+        see :meth:`pre_forall`)."""
+        return self.pre_forall(target, True, primed) & self.allowed()
 
-    def entering(self, known: BDDNode, frontier: BDDNode, care: BDDNode) -> BDDNode:
+    def entering(self, known: BDDNode, frontier: BDDNode, care: BDDNode,
+                 known_post: BDDNode | None = None) -> BDDNode:
         """``(s, u)``: states of ``care`` outside ``known`` with the allowed inputs that
         force them into ``known``.
 
@@ -136,13 +167,14 @@ class Game:
         candidates = care & ~known
         if self.deterministic:
             # one successor: it lies in ``known`` iff it lies in the newest layer
-            return candidates & self.pre_exists(frontier) & self.allowed()
-        return candidates & self.enforcing(known)
+            return candidates & self.pre_exists(frontier, True) & self.allowed()
+        return candidates & self.enforcing(known, known_post)
 
-    def grow(self, known: BDDNode, frontier: BDDNode, care: BDDNode) -> BDDNode:
+    def grow(self, known: BDDNode, frontier: BDDNode, care: BDDNode,
+             known_post: BDDNode | None = None) -> BDDNode:
         """States of ``care`` outside ``known`` that can be forced into ``known``."""
         candidates = care & ~known
         if self.deterministic:
-            good = candidates & self.pre_exists(frontier)
+            good = candidates & self.pre_exists(frontier, True)
             return self.ctx.and_exists(good, self.allowed(), self.input_vars)
-        return candidates & self.cpre(known)
+        return candidates & self.cpre(known, known_post)
