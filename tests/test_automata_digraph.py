@@ -31,3 +31,16 @@ def test_a_long_cycle_needs_no_recursion():
     assert [len(c) for c in sccs(succ)] == [n]
     chain = [[q + 1] for q in range(n - 1)] + [[]]
     assert len(sccs(chain)) == n
+
+
+def test_components_of_an_induced_subgraph():
+    rng = random.Random(3)
+    for _ in range(200):
+        n = rng.randint(1, 20)
+        succ = [[w for w in range(n) if rng.random() < 0.2] for _ in range(n)]
+        nodes = [q for q in range(n) if rng.random() < 0.6]
+        g = nx.DiGraph()
+        g.add_nodes_from(nodes)
+        g.add_edges_from((q, w) for q in nodes for w in succ[q] if w in nodes)
+        assert sorted(map(sorted, sccs(succ, nodes))) == sorted(
+            map(sorted, nx.strongly_connected_components(g)))

@@ -15,47 +15,64 @@ Successors = Sequence[Sequence[int]]
 """``succ[q]``: the states with an edge from ``q`` (states are ``0 .. len(succ)-1``)."""
 
 
-def sccs(succ: Successors) -> list[set[int]]:
-    """The strongly connected components of ``succ``, each state in exactly one
-    (Tarjan's algorithm without recursion, so deep graphs need no recursion limit)."""
-    index: list[int | None] = [None] * len(succ)
-    low = [0] * len(succ)
-    on_stack = [False] * len(succ)
+def sccs(succ: Sequence[Iterable[int]], nodes: Iterable[int] | None = None) -> list[list[int]]:
+    """Strongly connected components of the subgraph induced by `nodes` (iterative Tarjan),
+    in the order Tarjan's algorithm completes them, roots tried in increasing order.
+
+    All states when `nodes` is None. Plain lists indexed by state (states are
+    0 .. len(succ)-1), not dicts and sets; no recursion, so deep graphs need no limit.
+    """
+    n = len(succ)
+    if nodes is None:
+        nodes = range(n)
+    inside = [False] * n
+    roots = sorted(set(nodes))
+    for q in roots:
+        inside[q] = True
+    everything = len(roots) == n
+    index = [-1] * n
+    low = [0] * n
+    on_stack = [False] * n
     stack: list[int] = []
-    out: list[set[int]] = []
+    out: list[list[int]] = []
     counter = 0
-    for root in range(len(succ)):
-        if index[root] is not None:
+    for root in roots:
+        if index[root] >= 0:
             continue
-        work = [(root, 0)]
+        work = [(root, iter(succ[root] if everything
+                            else [d for d in succ[root] if inside[d]]))]
+        index[root] = low[root] = counter
+        counter += 1
+        stack.append(root)
+        on_stack[root] = True
         while work:
-            v, i = work.pop()
-            if i == 0:
-                index[v] = low[v] = counter
-                counter += 1
-                stack.append(v)
-                on_stack[v] = True
-            else:  # back from the child succ[v][i - 1]
-                low[v] = min(low[v], low[succ[v][i - 1]])
-            while i < len(succ[v]):
-                w = succ[v][i]
-                i += 1
-                if index[w] is None:
-                    work.append((v, i))
-                    work.append((w, 0))
+            q, it = work[-1]
+            for d in it:
+                if index[d] < 0:
+                    index[d] = low[d] = counter
+                    counter += 1
+                    stack.append(d)
+                    on_stack[d] = True
+                    work.append((d, iter(succ[d] if everything
+                                         else [x for x in succ[d] if inside[x]])))
                     break
-                if on_stack[w]:
-                    low[v] = min(low[v], index[w])  # type: ignore[type-var]
+                if on_stack[d] and index[d] < low[q]:
+                    low[q] = index[d]
             else:
-                if low[v] == index[v]:
-                    scc = set()
+                work.pop()
+                if work:
+                    parent = work[-1][0]
+                    if low[q] < low[parent]:
+                        low[parent] = low[q]
+                if low[q] == index[q]:
+                    comp = []
                     while True:
-                        w = stack.pop()
-                        on_stack[w] = False
-                        scc.add(w)
-                        if w == v:
+                        x = stack.pop()
+                        on_stack[x] = False
+                        comp.append(x)
+                        if x == q:
                             break
-                    out.append(scc)
+                    out.append(comp)
     return out
 
 

@@ -137,7 +137,7 @@ def _initial(agent: Agent, model: SymbolicModel, q: IntVar, automaton: Automaton
     return {**model.cell_values(index), q: automaton.step(automaton.initial, letter)}
 
 
-def _cyclic(succ: Successors, scc: set[int]) -> bool:
+def _cyclic(succ: Successors, scc: list[int]) -> bool:
     return len(scc) > 1 or any(v in succ[v] for v in scc)
 
 
@@ -153,7 +153,7 @@ def live_states(automaton: Automaton) -> set[int]:
         for scc in sccs(succ):
             marks = set().union(*(automaton.marks[v] for v in scc))
             if _cyclic(succ, scc) and marks >= set(range(acc.num_sets)):
-                good |= scc
+                good.update(scc)
     else:
         colours = automaton.min_even_colours()
         for c in sorted({c for c in colours if c % 2 == 0}):
@@ -161,7 +161,7 @@ def live_states(automaton: Automaton) -> set[int]:
                     for q, out in enumerate(succ)]
             for scc in sccs(high):
                 if _cyclic(high, scc) and any(colours[v] == c for v in scc):
-                    good |= scc
+                    good.update(scc)
     return reachable(reverse(succ), good)
 
 

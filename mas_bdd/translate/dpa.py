@@ -56,12 +56,13 @@ from itertools import repeat
 from typing import Any
 
 from ..automata import Acceptance, AcceptanceKind, Automaton, new_manager
+from ..automata.digraph import sccs
 from ..ltl import Formula, Op, conj, disj, neg, nnf, simplify
 from .dpa_af import AfEngine
 from .dpa_edges import cycle_edge_colours, reduce_edge_colours, split
 from .dpa_master import Component, Jumps, includes
 from .dpa_product import Explicit, complement, conjunction, disjunction
-from .dpa_reduce import bisimulation_quotient, merge_transients, reduce_colours, sccs
+from .dpa_reduce import bisimulation_quotient, merge_transients, reduce_colours
 from .errors import TranslationError
 
 __all__ = ["MAX_STATES", "translate_dpa"]

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from .dpa_reduce import sccs
+from ..automata.digraph import sccs
 
 __all__ = ["cycle_edge_colours", "reduce_edge_colours", "split"]
 

@@ -87,6 +87,12 @@ def nu_of(f: Formula, xs: frozenset[Formula], dual: Dual,
           memo: dict[tuple[Formula, frozenset[Formula]], Formula] | None = None) -> Formula:
     """f[X]ν (unsimplified), of f's negation normal form as in `closure`; `memo` (keyed by
     subformula and xs) may be shared between calls with the same `dual`."""
+    return _memoised(_nu, f, xs, dual, memo)
+
+
+def _memoised(rule: Callable[[Formula, frozenset[Formula], Dual, dict], Formula],
+              f: Formula, xs: frozenset[Formula], dual: Dual, memo: dict | None) -> Formula:
+    """``rule(f, xs, …)`` looked up in, or else added to, ``memo`` (atoms are their own)."""
     if not f.args:
         return f
     if memo is None:
@@ -94,7 +100,7 @@ def nu_of(f: Formula, xs: frozenset[Formula], dual: Dual,
     key = (f, xs)
     got = memo.get(key)
     if got is None:
-        got = memo[key] = _nu(f, xs, dual, memo)
+        got = memo[key] = rule(f, xs, dual, memo)
     return got
 
 
@@ -117,15 +123,7 @@ def mu_of(f: Formula, ys: frozenset[Formula], dual: Dual,
           memo: dict[tuple[Formula, frozenset[Formula]], Formula] | None = None) -> Formula:
     """f[Y]μ (unsimplified), of f's negation normal form as in `closure`; `memo` as for
     `nu_of`."""
-    if not f.args:
-        return f
-    if memo is None:
-        memo = {}
-    key = (f, ys)
-    got = memo.get(key)
-    if got is None:
-        got = memo[key] = _mu(f, ys, dual, memo)
-    return got
+    return _memoised(_mu, f, ys, dual, memo)
 
 
 def _mu(f: Formula, ys: frozenset[Formula], dual: Dual, memo: dict) -> Formula:

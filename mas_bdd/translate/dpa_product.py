@@ -23,8 +23,8 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from ..automata.digraph import sccs
 from ..ltl import Formula, conj, disj
-from .dpa_reduce import sccs
 
 __all__ = ["Explicit", "complement", "conjunction", "disjunction"]
 

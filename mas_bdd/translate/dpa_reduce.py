@@ -18,65 +18,9 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 
-__all__ = ["bisimulation_quotient", "reduce_colours", "sccs"]
+from ..automata.digraph import sccs
 
-
-def sccs(succ: Sequence[Iterable[int]], nodes: Iterable[int]) -> list[list[int]]:
-    """Strongly connected components of the subgraph induced by `nodes` (iterative Tarjan),
-    in the order Tarjan's algorithm completes them, roots tried in increasing order.
-
-    Plain lists indexed by state (states are 0 .. len(succ)-1), not dicts and sets.
-    """
-    n = len(succ)
-    inside = [False] * n
-    roots = sorted(set(nodes))
-    for q in roots:
-        inside[q] = True
-    everything = len(roots) == n
-    index = [-1] * n
-    low = [0] * n
-    on_stack = [False] * n
-    stack: list[int] = []
-    out: list[list[int]] = []
-    counter = 0
-    for root in roots:
-        if index[root] >= 0:
-            continue
-        work = [(root, iter(succ[root] if everything
-                            else [d for d in succ[root] if inside[d]]))]
-        index[root] = low[root] = counter
-        counter += 1
-        stack.append(root)
-        on_stack[root] = True
-        while work:
-            q, it = work[-1]
-            for d in it:
-                if index[d] < 0:
-                    index[d] = low[d] = counter
-                    counter += 1
-                    stack.append(d)
-                    on_stack[d] = True
-                    work.append((d, iter(succ[d] if everything
-                                         else [x for x in succ[d] if inside[x]])))
-                    break
-                if on_stack[d] and index[d] < low[q]:
-                    low[q] = index[d]
-            else:
-                work.pop()
-                if work:
-                    parent = work[-1][0]
-                    if low[q] < low[parent]:
-                        low[parent] = low[q]
-                if low[q] == index[q]:
-                    comp = []
-                    while True:
-                        x = stack.pop()
-                        on_stack[x] = False
-                        comp.append(x)
-                        if x == q:
-                            break
-                    out.append(comp)
-    return out
+__all__ = ["bisimulation_quotient", "reduce_colours"]
 
 
 def _cyclic(succ: Sequence[Iterable[int]], comp: list[int]) -> bool:

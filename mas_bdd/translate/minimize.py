@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from .dpa_reduce import sccs
+from ..automata.digraph import sccs
 from .progression import Structure
 
 __all__ = ["minimize", "minimize_blocks", "quotient_flags"]

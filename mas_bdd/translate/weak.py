@@ -32,7 +32,7 @@ def weak_flags(s: Structure, f: Formula, labels: Any) -> list[bool]:
         q = min(scc)
         if len(scc) == 1 and q not in s.edges[q]:
             continue
-        within = _shortest_paths(s, q, scc.__contains__)
+        within = _shortest_paths(s, q, set(scc).__contains__)
         last = next(p for p in within if q in s.edges[p])
         prefix = [_letter(labels, lab) for lab in from_initial[q]]
         loop = [_letter(labels, lab) for lab in (*within[last], s.edges[last][q])]
