@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from .acceptance import Acceptance, AcceptanceKind
-from .digraph import reachable, sccs
+from .digraph import never_returns, sccs
 
 __all__ = ["Automaton", "Letter"]
 
@@ -296,10 +296,7 @@ class Automaton:
         for it needs one attractor to a safety trap instead of nested fixpoints.  Edges
         whose label no letter satisfies are no transitions.
         """
-        accepting = self.accepting_states()
-        succ = self.successor_lists()
-        left = {dst for q in accepting for dst in succ[q] if dst not in accepting}
-        return not (reachable(succ, left) & accepting)
+        return never_returns(self.successor_lists(), self.accepting_states())
 
     def accepting_states(self) -> frozenset[int]:
         """States in set 0 for Büchi; all states for ALL, none for NONE."""

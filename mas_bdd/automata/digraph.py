@@ -7,9 +7,9 @@ stays for the graph export, :mod:`mas_bdd.automata.export`).
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Container, Iterable, Sequence, Set
 
-__all__ = ["Successors", "reachable", "reverse", "sccs"]
+__all__ = ["Successors", "cyclic", "never_returns", "reachable", "reverse", "sccs"]
 
 Successors = Sequence[Sequence[int]]
 """``succ[q]``: the states with an edge from ``q`` (states are ``0 .. len(succ)-1``)."""
@@ -95,3 +95,15 @@ def reverse(succ: Successors) -> list[list[int]]:
         for w in out:
             pred[w].append(q)
     return pred
+
+
+def cyclic(succ: Sequence[Container[int]], comp: Sequence[int]) -> bool:
+    """Whether the component ``comp`` of ``succ`` holds a cycle (several states, or one
+    with an edge to itself)."""
+    return len(comp) > 1 or comp[0] in succ[comp[0]]
+
+
+def never_returns(succ: Successors, good: Set[int]) -> bool:
+    """No run leaves the states ``good`` and later comes back to them."""
+    left = {d for q in good for d in succ[q] if d not in good}
+    return not reachable(succ, left) & good

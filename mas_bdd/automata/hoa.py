@@ -486,7 +486,6 @@ def _build(reader: _Reader, h: _Header, states: dict[int, _State]) -> Automaton:
     if lie is not None:
         edges = labels = None  # the error must hold no BDD nodes (see _Labels)
         reader.fail(*lie)
-    on_edges = trans_marks  # marks stay where the file put them
     marks = [next(iter({m for _, _, m in out}), own[q]) for q, out in enumerate(edges)]
     named = any(name is not None for name in names)
     initial = h.starts[0].value
@@ -499,9 +498,9 @@ def _build(reader: _Reader, h: _Header, states: dict[int, _State]) -> Automaton:
     return Automaton(
         aps=tuple(h.aps), bdd=labels.bdd, num_states=len(edges), initial=initial,
         edges=[[(label, dst) for label, dst, _ in out] for out in edges],
-        acceptance=acceptance, marks=None if on_edges else marks,
+        acceptance=acceptance, marks=None if trans_marks else marks,  # marks stay where they are
         state_names=[name or "" for name in names] if named else None,
-        edge_marks=[[m for _, _, m in out] for out in edges] if on_edges else None,
+        edge_marks=[[m for _, _, m in out] for out in edges] if trans_marks else None,
     )
 
 

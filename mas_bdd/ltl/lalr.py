@@ -11,7 +11,6 @@ from __future__ import annotations
 import hashlib
 import os
 import sys
-import tempfile
 import threading
 from collections.abc import Callable, Iterator
 from functools import cache
@@ -21,6 +20,8 @@ from pathlib import Path
 from lark import Lark, Transformer
 from lark.exceptions import UnexpectedToken
 from lark.lexer import Lexer
+
+from mas_bdd.files import atomic_open
 
 from . import formula as fm
 from .formula import Formula, Op
@@ -168,22 +169,16 @@ def _parser() -> Lark:
 
 
 def _save(parser: Lark, path: Path) -> None:
-    """Write the tables under a temporary name beside `path` and rename them into place,
-    so a concurrent run reads the whole file or none; a cache folder that cannot be made
-    or written, or that others could write to, is left out."""
+    """Write the tables atomically (a concurrent run reads the whole file or none),
+    readable by this user only; a cache folder that cannot be made or written, or that
+    others could write to, is left out."""
     try:
         path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
         if not _own(path.parent):
             return
-        with tempfile.NamedTemporaryFile("wb", dir=path.parent, suffix=".tmp",
-                                         delete=False) as f:
-            try:
-                parser.save(f)
-            except BaseException:
-                f.close()
-                os.unlink(f.name)
-                raise
-        os.replace(f.name, path)
+        with atomic_open(path, "wb") as f:
+            parser.save(f)
+        os.chmod(path, 0o600)
     except OSError:
         pass
 

@@ -27,7 +27,7 @@ import numpy as np
 from mas_bdd.abstraction import Approximation, LabellingError, SymbolicModel, atom_labels, cell_mask
 from mas_bdd.abstraction.labelling import AtomLabel
 from mas_bdd.automata import AcceptanceKind, Automaton, label_cubes
-from mas_bdd.automata.digraph import Successors, reachable, reverse, sccs
+from mas_bdd.automata.digraph import cyclic, reachable, reverse, sccs
 from mas_bdd.ltl import LTLSyntaxError, ap_polarities, parse
 from mas_bdd.mas.problem import Agent
 from mas_bdd.symbolic import BDDNode, Context, IntVar
@@ -137,10 +137,6 @@ def _initial(agent: Agent, model: SymbolicModel, q: IntVar, automaton: Automaton
     return {**model.cell_values(index), q: automaton.step(automaton.initial, letter)}
 
 
-def _cyclic(succ: Successors, scc: list[int]) -> bool:
-    return len(scc) > 1 or any(v in succ[v] for v in scc)
-
-
 def live_states(automaton: Automaton) -> set[int]:
     """States with a non-empty language: they reach a cycle the acceptance accepts
     (state-based acceptance, as games have it)."""
@@ -152,15 +148,14 @@ def live_states(automaton: Automaton) -> set[int]:
     if acc.kind is AcceptanceKind.GENERALIZED_BUCHI:
         for scc in sccs(succ):
             marks = set().union(*(automaton.marks[v] for v in scc))
-            if _cyclic(succ, scc) and marks >= set(range(acc.num_sets)):
+            if cyclic(succ, scc) and marks >= set(range(acc.num_sets)):
                 good.update(scc)
     else:
         colours = automaton.min_even_colours()
         for c in sorted({c for c in colours if c % 2 == 0}):
-            high = [[w for w in out if colours[w] >= c] if colours[q] >= c else []
-                    for q, out in enumerate(succ)]
-            for scc in sccs(high):
-                if _cyclic(high, scc) and any(colours[v] == c for v in scc):
+            high = [q for q, colour in enumerate(colours) if colour >= c]
+            for scc in sccs(succ, high):
+                if cyclic(succ, scc) and any(colours[v] == c for v in scc):
                     good.update(scc)
     return reachable(reverse(succ), good)
 

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 from enum import Enum
 
 from mas_bdd.automata import AcceptanceKind
-from mas_bdd.automata.digraph import Successors, reachable, sccs
+from mas_bdd.automata.digraph import never_returns, sccs
 from mas_bdd.symbolic import BDDNode, Context
 from mas_bdd.synthesis.controller import Controller, progress
 from mas_bdd.synthesis.fixpoints import buchi, persistence
@@ -73,13 +73,6 @@ def close_gaps(colours: Sequence[int]) -> list[int]:
             new += 1
         out[c], prev = new, c
     return [out[c] for c in colours]
-
-
-def _settles(colours: Sequence[int], succ: Successors) -> bool:
-    """No run leaves the good states and comes back to them."""
-    good = {q for q, c in enumerate(colours) if c % 2 == 0}
-    left = {d for q in good for d in succ[q] if d not in good}
-    return not reachable(succ, left) & good
 
 
 @dataclass(frozen=True)
@@ -129,8 +122,9 @@ class Conjunct:
         ctx = product.ctx
         preds = tuple(ctx.in_set(product.q, [q for q, c in enumerate(colours) if c == k])
                       for k in range(max(colours) + 1))
-        good = ctx.in_set(product.q, [q for q, c in enumerate(colours) if c % 2 == 0])
-        return cls(name, task, preds, good, _settles(colours, succ))
+        even = {q for q, c in enumerate(colours) if c % 2 == 0}
+        good = ctx.in_set(product.q, sorted(even))
+        return cls(name, task, preds, good, never_returns(succ, even))
 
 
 def conjuncts_of(name: str, product: ProductAgent) -> list[Conjunct]:

@@ -56,7 +56,7 @@ from itertools import repeat
 from typing import Any
 
 from ..automata import Acceptance, AcceptanceKind, Automaton, new_manager
-from ..automata.digraph import sccs
+from ..automata.digraph import cyclic, sccs
 from ..ltl import Formula, Op, conj, disj, neg, nnf, simplify
 from .dpa_af import AfEngine
 from .dpa_edges import cycle_edge_colours, reduce_edge_colours, split
@@ -307,7 +307,7 @@ class _Builder:
         for k, comp in enumerate(sccs(self.master_succ, range(len(self.masters)))):
             for q in comp:
                 self.scc_of[q] = k
-                self.cyclic[q] = len(comp) > 1 or comp[0] in self.master_succ[comp[0]]
+                self.cyclic[q] = cyclic(self.master_succ, comp)
 
     # -- components -------------------------------------------------------------------
     def _intern(self, c: Component) -> int:

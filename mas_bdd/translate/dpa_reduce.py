@@ -16,15 +16,11 @@ is even ("parity min even").
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 
-from ..automata.digraph import sccs
+from ..automata.digraph import cyclic, sccs
 
 __all__ = ["bisimulation_quotient", "reduce_colours"]
-
-
-def _cyclic(succ: Sequence[Iterable[int]], comp: list[int]) -> bool:
-    return len(comp) > 1 or comp[0] in succ[comp[0]]
 
 
 def reduce_colours(succ: Sequence[Sequence[int]], colour: Sequence[int]) -> list[int]:
@@ -42,7 +38,7 @@ def reduce_colours(succ: Sequence[Sequence[int]], colour: Sequence[int]) -> list
     while work:
         nodes, base, top = work.pop()
         for comp in sccs(adj, nodes):
-            if not _cyclic(adj, comp):
+            if not cyclic(adj, comp):
                 continue
             least = min(colour[q] for q in comp)
             value = base if base % 2 == least % 2 else base + 1
@@ -124,7 +120,7 @@ def merge_transients(
     adj = [sorted(set(s)) for s in succ]
     transient = set()
     for comp in sccs(adj, range(n)):
-        if not _cyclic(adj, comp):
+        if not cyclic(adj, comp):
             transient.update(comp)
     target = list(range(n))
     by_row: dict[tuple, int] = {}

@@ -12,19 +12,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from ..automata.digraph import sccs
+from ..automata.digraph import cyclic, sccs
 from .progression import Structure
 
-__all__ = ["minimize", "minimize_blocks", "quotient_flags"]
-
-
-def minimize(s: Structure, flags: Sequence[bool]) -> Structure:
-    """The quotient of `s` by language equivalence; `flags[q]`: whether q's SCC accepts.
-
-    The quotient is again deterministic and complete, state 0 stays initial, and each class
-    keeps the name of its first state.
-    """
-    return minimize_blocks(s, flags)[0]
+__all__ = ["minimize_blocks", "quotient_flags"]
 
 
 def minimize_blocks(s: Structure, flags: Sequence[bool]) -> tuple[Structure, list[int]]:
@@ -46,7 +37,7 @@ def minimize_blocks(s: Structure, flags: Sequence[bool]) -> tuple[Structure, lis
     bad = set()
     for comp in sccs(graph, range(len(graph))):
         p, q = pairs[comp[0]]
-        if flags[p] != flags[q] and (len(comp) > 1 or comp[0] in graph[comp[0]]):
+        if flags[p] != flags[q] and cyclic(graph, comp):
             bad.update(pairs[k] for k in comp)
     before: dict[tuple[int, int], list[tuple[int, int]]] = {}
     for pair, successors in after.items():
@@ -89,13 +80,13 @@ def quotient_flags(s: Structure, flags: Sequence[bool], quotient: Structure,
     """
     seen: dict[int, bool] = {}
     for comp in sccs([list(out) for out in s.edges], range(len(s.edges))):
-        if len(comp) > 1 or comp[0] in s.edges[comp[0]]:
+        if cyclic(s.edges, comp):
             for p in comp:
                 seen.setdefault(block[p], flags[p])
     out = [False] * len(quotient.edges)
     graph = [list(edges) for edges in quotient.edges]
     for comp in sccs(graph, range(len(graph))):
-        if len(comp) > 1 or comp[0] in quotient.edges[comp[0]]:
+        if cyclic(quotient.edges, comp):
             flag = next(seen[q] for q in comp if q in seen)
             for q in comp:
                 out[q] = flag

@@ -10,7 +10,7 @@ which deterministic weak automata recognise (see `weak` for why one lasso decide
 
 Steps: `progression.explore` builds the deterministic complete structure (states are
 obligations up to propositional equivalence), `weak.weak_flags` decides each SCC,
-`minimize.minimize` merges language-equivalent states, and the SCCs of the quotient are
+`minimize.minimize_blocks` merges language-equivalent states, and the SCCs of the quotient are
 decided again (`minimize.quotient_flags`, from the flags of the states merged).
 Acceptance is Büchi with mark 0 on the states of accepting SCCs, or ALL when the language
 is universal (one accepting state). States `true` and `false`, when reachable,

@@ -17,7 +17,7 @@ from collections import deque
 from collections.abc import Callable
 from typing import Any
 
-from ..automata.digraph import sccs
+from ..automata.digraph import cyclic, sccs
 from ..ltl import Formula, holds_on_lasso
 from .progression import Structure
 
@@ -30,7 +30,7 @@ def weak_flags(s: Structure, f: Formula, labels: Any) -> list[bool]:
     flags = [False] * len(s.edges)
     for scc in sccs([list(out) for out in s.edges]):
         q = min(scc)
-        if len(scc) == 1 and q not in s.edges[q]:
+        if not cyclic(s.edges, scc):
             continue
         within = _shortest_paths(s, q, set(scc).__contains__)
         last = next(p for p in within if q in s.edges[p])
