@@ -212,7 +212,7 @@ class SymbolicModel:
         deterministic = True
         row = grid.num_cells // grid.shape[0]
         centres: dict[tuple[int, int], np.ndarray] = {}  # of each row block, for every input
-        for ks, rows in blocks(ctx, grid, x, u, chunk, one_input=True):
+        for ks, rows in blocks(ctx, grid, x, u, chunk):
             span = (rows.start, rows.stop)
             if span not in centres:
                 centres.clear()
@@ -228,28 +228,24 @@ class SymbolicModel:
 
 def blocks(
     ctx: Context, grid: Grid, x: Sequence[IntVar], u: IntVar, chunk: int,
-    one_input: bool = False,
 ) -> Iterator[tuple[slice, slice]]:
-    """Aligned blocks of input codes and of first-dimension cells ("rows") whose padded
-    (input, cell) code space stays within ``chunk`` where it can (one row at least).
+    """Blocks of one input each and of aligned first-dimension cells ("rows") whose
+    padded cell code space stays within ``chunk`` where it can (one row at least).
 
-    The blocks fix the top bits of ``u`` and ``x[0]``, highest level first: blocks that
-    differ high in the order share no nodes, so joining their relations is cheap.  With
-    ``one_input`` every block holds one input (all of ``u`` fixed).
+    The blocks fix ``u`` and the top bits of ``x[0]``: blocks that differ high in the
+    order share no nodes, so joining their relations is cheap.
     """
     if chunk < 1:
         raise ValueError(f"chunk must be positive, got {chunk}")
-    free = {u.name: 0 if one_input else u.nbits, x[0].name: x[0].nbits}
-    space = 1 << (free[u.name] + sum(v.nbits for v in x))
-    level = ctx.bdd.level_of_var
-    while space > chunk and any(free.values()):
-        top = min((v for v in (u, x[0]) if free[v.name]),
-                  key=lambda v: level(v.bits[v.nbits - free[v.name]]))
-        free[top.name] -= 1
+    free = x[0].nbits  # bits of x[0] left free in a block
+    space = 1 << sum(v.nbits for v in x)
+    while space > chunk and free:
+        free -= 1
         space >>= 1
-    k_step, r_step = 1 << free[u.name], 1 << free[x[0].name]
-    ks = [slice(k, min(k + k_step, u.card)) for k in range(0, u.card, k_step)]
+    r_step = 1 << free
+    ks = [slice(k, k + 1) for k in range(u.card)]
     rows = [slice(r, min(r + r_step, grid.shape[0])) for r in range(0, grid.shape[0], r_step)]
+    level = ctx.bdd.level_of_var
     if level(u.bits[0]) < level(x[0].bits[0]):
         yield from itertools.product(ks, rows)
     else:  # the rows first: their top bits lie above the inputs'
