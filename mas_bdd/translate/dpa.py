@@ -79,16 +79,31 @@ times N states to finish; the smaller reduced automaton is kept."""
 
 _NO_EVENT = 1_000_001  # odd, above every position-based colour
 
-_Shared = tuple[AfEngine, Jumps]
-"""The af engine and the jumps of one `translate_dpa` call: both are caches of functions of
-formulas and obligations only, so the sides of a race and the factors of a product share
-them (a master state reached by two constructions has its jumps computed once)."""
+class _Shared:
+    """The af engine, the jumps and the DPA builders (by NNF formula) of one `translate_dpa`
+    call: all caches of functions of formulas and obligations only, so the sides of a race,
+    the factors of a product and the state- and transition-based constructions share them
+    (a master state reached by two constructions has its jumps computed once, a builder
+    is explored once however often it races)."""
+
+    def __init__(self, aps: tuple[str, ...]) -> None:
+        self.engine = AfEngine(aps)
+        self.jumps = Jumps(self.engine)
+        self.builders: dict[Formula, _Builder] = {}
+
+    def builder(self, g: Formula) -> _Builder:
+        b = self.builders.get(g)
+        if b is None:
+            b = self.builders[g] = _Builder(g, self.engine, self.jumps)
+        return b
 
 
 def translate_dpa(formula: Formula, max_states: int = MAX_STATES,
                   transition_based: bool = False) -> Automaton:
     """A deterministic, complete automaton with parity (or simpler) acceptance, on
-    transitions if `transition_based`, else on states.
+    transitions if `transition_based` (the transition-based construction, or the
+    state-based one with each state's marks on its edges when that has fewer states:
+    marks on edges merge states mostly, not always), else on states.
 
     The construction colours transitions; the state-based automaton splits each state by
     the colour of the edge entering it. Each is then reduced (`_reduced`). A top-level
@@ -104,13 +119,22 @@ def translate_dpa(formula: Formula, max_states: int = MAX_STATES,
     TranslationError if both sides exceed `max_states` DPA states.
     """
     aps = tuple(sorted(formula.atoms()))
-    engine = AfEngine(aps)  # one for all the constructions below: they share its caches
-    got = _explicit(simplify(nnf(formula, keep_xor=True)), (engine, Jumps(engine)),
-                    max_states, transition_based)
+    shared = _Shared(aps)  # one for all the constructions below: they share its caches
+    g = simplify(nnf(formula, keep_xor=True))
+    state_based = _built(aps, _explicit(g, shared, max_states, False), max_states, False)
+    if not transition_based:
+        return state_based
+    edged = _built(aps, _explicit(g, shared, max_states, True), max_states, True)
+    return edged if edged.num_states <= state_based.num_states else state_based.edge_based()
+
+
+def _built(aps: tuple[str, ...], got: Explicit | None, max_states: int, edges: bool
+           ) -> Automaton:
+    """The Automaton of an explicit one; TranslationError if the construction gave up."""
     if got is None:
         raise TranslationError(f"the DPA construction exceeded {max_states} states")
     succ, colour, names = got
-    return _automaton(aps, succ, colour, [str(n) for n in names], transition_based)
+    return _automaton(aps, succ, colour, [str(n) for n in names], edges)
 
 
 def _explicit(g: Formula, shared: _Shared, max_states: int, edges: bool
@@ -202,7 +226,7 @@ def _race(g: Formula, shared: _Shared, max_states: int, edges: bool
           ) -> Explicit | None:
     """The construction on g and on its negation side by side (see `translate_dpa`); None
     if both exceed `max_states` DPA states."""
-    sides = [_Builder(simplify(nnf(f, keep_xor=True)), *shared) for f in (g, neg(g))]
+    sides = [shared.builder(simplify(nnf(f, keep_xor=True))) for f in (g, neg(g))]
     limit = min(FIRST_ROUND, max_states)
     while not any(b.expand(limit) for b in sides):
         if limit == max_states:
@@ -469,22 +493,29 @@ class _Builder:
         return succ, colour, [self.masters[m] for m, _ in self.macros]
 
 
-def _label(labels: Any, variables: list[Any], letters: list[int], k: int) -> Any:
-    """The BDD of a set of letters (increasing; bit k of a letter is variables[k]) that
-    agree on their bits below k: the union of their minterms, built by splitting on bit k
-    (an ite per node instead of one minterm and one union per letter)."""
-    if not letters:
-        return labels.false
-    rest = len(variables) - k
-    if len(letters) == 1 << rest:  # every letter with these low bits
-        return labels.true
-    bit = 1 << k
-    high = [li for li in letters if li & bit]
-    low = [li for li in letters if not li & bit]
-    if len(high) == len(low) and all(h == lo | bit for h, lo in zip(high, low, strict=True)):
-        return _label(labels, variables, low, k + 1)  # bit k is not read
-    return labels.ite(variables[k], _label(labels, variables, high, k + 1),
-                      _label(labels, variables, low, k + 1))
+def _labels(labels: Any, variables: list[Any], row: tuple[Any, ...], k: int,
+            memo: dict[tuple[int, tuple[Any, ...]], dict[Any, Any]]) -> dict[Any, Any]:
+    """Per value in `row` (indexed by the letters' bits k and above; bit k of a letter is
+    variables[k]), the BDD of the letters mapped to it: the union of their minterms, built
+    for all values at once by splitting the row on bit k (an ite per node and value instead
+    of one minterm and one union per letter). `memo` keeps the results per (k, row): rows
+    of different states share their halves."""
+    key = (k, row)
+    got = memo.get(key)
+    if got is not None:
+        return got
+    low, high = row[0::2], row[1::2]
+    if len(row) == 1:
+        got = {row[0]: labels.true}
+    elif low == high:  # bit k is not read
+        got = _labels(labels, variables, low, k + 1, memo)
+    else:
+        lo = _labels(labels, variables, low, k + 1, memo)
+        hi = _labels(labels, variables, high, k + 1, memo)
+        var, false = variables[k], labels.false
+        got = {x: labels.ite(var, hi.get(x, false), lo.get(x, false)) for x in {**lo, **hi}}
+    memo[key] = got
+    return got
 
 
 def _automaton(aps: tuple[str, ...], succ: list[list[int]], colour: list[list[int]],
@@ -514,11 +545,10 @@ def _automaton(aps: tuple[str, ...], succ: list[list[int]], colour: list[list[in
         acceptance = Acceptance(kind, max(used) - low + 1)
         mark = {c: frozenset({c - low}) for c in used}
     edges, edge_marks = [], []
+    memo: dict[tuple[int, tuple[Any, ...]], dict[Any, Any]] = {}
     for row, row_colours in zip(succ, colour, strict=True):
-        letters: dict[tuple[int, int], list[int]] = {}
-        for li, (d, c) in enumerate(zip(row, row_colours, strict=True)):
-            letters.setdefault((d, c if transition_based else 0), []).append(li)
-        out = {key: _label(labels, variables, lis, 0) for key, lis in letters.items()}
+        keys = tuple(zip(row, row_colours if transition_based else [0] * len(row), strict=True))
+        out = _labels(labels, variables, keys, 0, memo)
         edges.append([(label, d) for (d, _), label in sorted(out.items())])
         if transition_based:
             edge_marks.append([mark[c] for (_, c) in sorted(out)])

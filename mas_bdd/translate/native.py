@@ -83,12 +83,7 @@ def _translate(f: Formula, transition_based: bool) -> Automaton:
     if direct is not None:
         return direct
     if not is_safety_cosafety_combination(g):
-        state_based = translate_dpa(f)
-        if not transition_based:
-            return state_based
-        # marks on edges merge states mostly, not always: never more than on states
-        edged = translate_dpa(f, transition_based=True)
-        return edged if edged.num_states <= state_based.num_states else state_based.edge_based()
+        return translate_dpa(f, transition_based=transition_based)
     labels = new_manager(aps)
     structure = explore(g, aps, labels)
     first = weak_flags(structure, g, labels)
