@@ -182,6 +182,7 @@ class Jumps:
         self._rel_bits: dict[Formula, int] = {}
         self._nu_bits: dict[tuple[Formula, int], Any] = {}  # (t, X ∩ relevant as bits)
         self._by_x: dict[frozenset[Formula], list[tuple[tuple[Any, ...], Any]]] = {}
+        self._subsets_of: dict[tuple[Formula, ...], list[tuple[int, frozenset[Formula]]]] = {}
 
     def _key(self, t: Formula) -> str:
         k = self._str.get(t)
@@ -199,6 +200,19 @@ class Jumps:
         """A bit of its own for each μ-formula, the same in every master state."""
         index = self._mu_index
         return [1 << index.setdefault(g, len(index)) for g in mus]
+
+    def _subset_bits(self, mus: list[Formula]) -> list[tuple[int, frozenset[Formula]]]:
+        """The subsets of `mus` in the order of `_subsets`, each with the union of its
+        formulas' bits (`_mu_bits`); master states of one formula share their μ-formulas
+        often, so the list is kept per tuple of formulas."""
+        key = tuple(mus)
+        got = self._subsets_of.get(key)
+        if got is None:
+            bits = self._mu_bits(mus)
+            got = self._subsets_of[key] = [
+                (sum(bits[i] for i in c), frozenset(mus[i] for i in c))
+                for k in range(len(mus) + 1) for c in combinations(range(len(mus)), k)]
+        return got
 
     def _relevant_bits(self, t: Formula) -> int:
         """The bits (`_mu_bits`) of the μ-formulas among t's subformulas."""
@@ -262,7 +276,8 @@ class Jumps:
         plain = None if any(p and n for p, n in polarities.values()) else [
             (v, e.atom_of[v], True) if p else (v, e.dual(e.atom_of[v]), False)
             for v, (p, _) in polarities.items()]
-        for bits, xs in _subset_bits(mus, self._mu_bits(mus)):
+        composed: dict[tuple[Any, ...], Any] = {}  # images of the literals -> m[X]ν
+        for bits, xs in self._subset_bits(mus):
 
             def image(t: Formula, bits: int = bits, xs: frozenset[Formula] = xs) -> Any:
                 key = (t, bits & relevant[t])
@@ -274,8 +289,13 @@ class Jumps:
             if plain is None:
                 base = e.substitute(m, image)
             elif plain:
-                base = e.mgr.let({v: image(t) if positive else ~image(t)
-                                  for v, t, positive in plain}, m)
+                # guesses that differ only where m does not look give the same images
+                images_of_x = tuple(image(t) for _, t, _ in plain)
+                base = composed.get(images_of_x)
+                if base is None:
+                    base = composed[images_of_x] = e.mgr.let(
+                        {v: u if positive else ~u
+                         for (v, _, positive), u in zip(plain, images_of_x, strict=True)}, m)
             else:
                 base = m
             if base == e.false:
@@ -357,14 +377,6 @@ def includes(e: AfEngine, d: Component, c: Component) -> bool:
         else:
             return False
     return True
-
-
-def _subset_bits(items: list[Formula], bits: list[int]):
-    """The subsets of `items` in the order of `_subsets`, each with the union of its
-    items' `bits`."""
-    for k in range(len(items) + 1):
-        for c in combinations(range(len(items)), k):
-            yield sum(bits[i] for i in c), frozenset(items[i] for i in c)
 
 
 def _subsets(items: list[Formula]):
