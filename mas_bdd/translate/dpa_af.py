@@ -80,6 +80,9 @@ class AfEngine:
         self._nnf: dict[tuple[Formula, bool], Formula] = {}
         self._dual: dict[Formula, Formula] = {}
         self._polarity: dict[Any, dict[str, tuple[bool, bool]]] = {}
+        # per obligation: (variable, literal, positive?) per variable when monotone or
+        # antitone in each, None when not (`substitute`)
+        self._plain: dict[Any, tuple[tuple[str, Formula, bool], ...] | None] = {}
         self._implies: dict[tuple[Any, Any], bool] = {}
         self._encoded: dict[Formula, Any] = {}
         self._af: dict[tuple[Formula, int], Any] = {}
@@ -178,21 +181,34 @@ class AfEngine:
                 out.append(self.dual(self.atom_of[v]))
         return out
 
-    def substitute(self, u: Any, image: Callable[[Formula], Any]) -> Any:
+    def substitute(self, u: Any, image: Callable[[Formula], Any],
+                   composed: dict[tuple[Any, ...], Any] | None = None) -> Any:
         """u read as a negation normal form (Shannon expansion, monotone cases folded) with
         each of its `literals` t replaced by image(t).
 
         Where u is monotone or antitone in every variable, that is one composition
-        (v := image(t), or v := !image(dual t)); otherwise the expansion is walked.
+        (v := image(t), or v := !image(dual t)), kept in `composed` (if given) by the
+        tuple of images: calls for one u with other images of the same literals share it;
+        otherwise the expansion is walked.
         """
-        polarities = self.polarities(u)
-        if not polarities:
+        if u not in self._plain:
+            polarities = self.polarities(u)
+            self._plain[u] = None if any(p and n for p, n in polarities.values()) else tuple(
+                (v, self.atom_of[v], True) if p else (v, self.dual(self.atom_of[v]), False)
+                for v, (p, _) in polarities.items())
+        plain = self._plain[u]
+        if plain is None:
+            return self._substitute(u, image, {})
+        if not plain:  # a constant
             return u
-        if not any(p and n for p, n in polarities.values()):
-            return self.mgr.let({v: image(self.atom_of[v]) if p else
-                                 ~image(self.dual(self.atom_of[v]))
-                                 for v, (p, _) in polarities.items()}, u)
-        return self._substitute(u, image, {})
+        images = tuple(image(t) for _, t, _ in plain)
+        got = None if composed is None else composed.get(images)
+        if got is None:
+            got = self.mgr.let({v: w if positive else ~w
+                                for (v, _, positive), w in zip(plain, images, strict=True)}, u)
+            if composed is not None:
+                composed[images] = got
+        return got
 
     def _substitute(self, w: Any, image: Callable[[Formula], Any], memo: dict[Any, Any]
                     ) -> Any:

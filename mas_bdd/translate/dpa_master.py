@@ -173,14 +173,13 @@ class Jumps:
         self._cache: dict[Any, tuple[Component, ...]] = {}
         self._sf: dict[Formula, frozenset[Formula]] = {}
         self._str: dict[Formula, str] = {}
-        self._nu: dict[tuple[Formula, frozenset[Formula]], Any] = {}
         self._gnu: dict[tuple[Formula, frozenset[Formula]], Any] = {}
         self._fmu: dict[tuple[Formula, frozenset[Formula]], Any] = {}
         self._mu_index: dict[Formula, int] = {}
         self._nu_memo: dict[tuple[Formula, frozenset[Formula]], Formula] = {}
         self._mu_memo: dict[tuple[Formula, frozenset[Formula]], Formula] = {}
         self._rel_bits: dict[Formula, int] = {}
-        self._nu_bits: dict[tuple[Formula, int], Any] = {}  # (t, X ∩ relevant as bits)
+        self._nu_bits: dict[tuple[Formula, int], Any] = {}  # t[X]ν by (t, X ∩ relevant as bits)
         self._by_x: dict[frozenset[Formula], list[tuple[tuple[Any, ...], Any]]] = {}
         self._subsets_of: dict[tuple[Formula, ...], list[tuple[int, frozenset[Formula]]]] = {}
 
@@ -226,12 +225,9 @@ class Jumps:
         return frozenset(xs) & self._subformulas(t)
 
     def _nu_atom(self, t: Formula, xs: frozenset[Formula]) -> Any:
-        key = (t, self._relevant(t, xs))
-        u = self._nu.get(key)
-        if u is None:
-            u = self._nu[key] = self.e.encode(
-                simplify(nu_of(t, key[1], self.e.dual, self._nu_memo)))
-        return u
+        """t[X]ν as a BDD (uncached: `_compute` keeps it by X's relevant bits)."""
+        return self.e.encode(simplify(nu_of(t, self._relevant(t, xs), self.e.dual,
+                                            self._nu_memo)))
 
     def _g_nu(self, psi: Formula, xs: frozenset[Formula]) -> Any:
         key = (psi, self._relevant(psi, xs))
@@ -270,13 +266,7 @@ class Jumps:
         images = self._nu_bits
         found: dict[tuple, Any] = {}  # tail -> safety (disjunction of all safeties)
         order: list[tuple] = []
-        # m monotone or antitone in each variable (the usual case): m[X]ν is one
-        # composition, v := t[X]ν for the literal t of v (`AfEngine.substitute`)
-        polarities = e.polarities(m)
-        plain = None if any(p and n for p, n in polarities.values()) else [
-            (v, e.atom_of[v], True) if p else (v, e.dual(e.atom_of[v]), False)
-            for v, (p, _) in polarities.items()]
-        composed: dict[tuple[Any, ...], Any] = {}  # images of the literals -> m[X]ν
+        composed: dict[tuple[Any, ...], Any] = {}  # (`AfEngine.substitute`)
         for bits, xs in self._subset_bits(mus):
 
             def image(t: Formula, bits: int = bits, xs: frozenset[Formula] = xs) -> Any:
@@ -286,18 +276,7 @@ class Jumps:
                     u = images[key] = self._nu_atom(t, xs)
                 return u
 
-            if plain is None:
-                base = e.substitute(m, image)
-            elif plain:
-                # guesses that differ only where m does not look give the same images
-                images_of_x = tuple(image(t) for _, t, _ in plain)
-                base = composed.get(images_of_x)
-                if base is None:
-                    base = composed[images_of_x] = e.mgr.let(
-                        {v: u if positive else ~u
-                         for (v, _, positive), u in zip(plain, images_of_x, strict=True)}, m)
-            else:
-                base = m
+            base = e.substitute(m, image, composed)
             if base == e.false:
                 continue
             for monitors, guard in self._guesses(xs):
