@@ -171,15 +171,59 @@ def _arity_error(op: Op, args: tuple) -> ValueError:
 _ATOM_TEXT: dict[str, str] = {}  # atom name -> as printed (quoted if it must be)
 
 
+class _Done:
+    """Stack marker of `_print`: the text of `node`, a shared subformula, starts at `start`
+    of the output."""
+
+    __slots__ = ("node", "start")
+
+    def __init__(self, node: Formula, start: int) -> None:
+        self.node, self.start = node, start
+
+
+def _shared(f: Formula) -> set[Formula]:
+    """The non-atomic subformulas that occur more than once in f's tree (iterative)."""
+    seen: set[Formula] = set()
+    shared: set[Formula] = set()
+    stack = [f]
+    while stack:
+        g = stack.pop()
+        if not g.args:
+            continue
+        if g in seen:
+            shared.add(g)
+            continue
+        seen.add(g)
+        stack.extend(g.args)
+    return shared
+
+
 def _print(f: Formula) -> str:
-    """Spot syntax with the fewest parentheses; an explicit stack, as formulas may be deep."""
+    """Spot syntax with the fewest parentheses; an explicit stack, as formulas may be deep.
+    The text of a subformula that occurs several times (state names, made by Shannon
+    expansion, share much) is made once."""
+    shared = _shared(f)
+    texts: dict[Formula, str] = {}
     out: list[str] = []
-    stack: list[Formula | str] = [f]
+    stack: list[Formula | str | _Done] = [f]
     while stack:
         g = stack.pop()
         if isinstance(g, str):
             out.append(g)
-        elif g.op is Op.AP:
+            continue
+        if isinstance(g, _Done):
+            text = "".join(out[g.start:])
+            del out[g.start:]
+            out.append(text)
+            texts[g.node] = text
+            continue
+        if g in shared:
+            text = texts.get(g)
+            if text is not None:
+                out.append(text)
+                continue
+            stack.append(_Done(g, len(out)))
+        if g.op is Op.AP:
             text = _ATOM_TEXT.get(g.name)
             if text is None:
                 text = g.name
