@@ -6,7 +6,18 @@ import pytest
 from seeds import fresh
 
 from mas_bdd.automata import AcceptanceKind
-from mas_bdd.ltl import Op, holds_on_lasso, neg, nnf, parse, random_formula, simplify
+from mas_bdd.ltl import (
+    FALSE,
+    TRUE,
+    Formula,
+    Op,
+    holds_on_lasso,
+    neg,
+    nnf,
+    parse,
+    random_formula,
+    simplify,
+)
 from mas_bdd.translate.dpa import translate_dpa
 from mas_bdd.translate.dpa_af import AfEngine
 from mas_bdd.translate.dpa_reduce import reduce_colours
@@ -157,10 +168,40 @@ def test_operators_all_covered():
             check_against_semantics(f, rng, ATOMS[:3], lassos=10)
 
 
+def _af(f, letter):
+    """The after function on an explicit letter, by its textbook rules, as a formula."""
+    op, args = f.op, f.args
+    if op is Op.TRUE or op is Op.FALSE:
+        return f
+    if op is Op.AP:
+        return TRUE if f.name in letter else FALSE
+    if op is Op.X:
+        return args[0]
+    if op is Op.NOT:
+        return Formula(Op.NOT, (_af(args[0], letter),))
+    if op is Op.F or op is Op.G:
+        return Formula(Op.OR if op is Op.F else Op.AND, (_af(args[0], letter), f))
+    a, b = _af(args[0], letter), _af(args[1], letter)
+    if op is Op.U or op is Op.W:
+        return Formula(Op.OR, (b, Formula(Op.AND, (a, f))))
+    if op is Op.R or op is Op.M:
+        return Formula(Op.AND, (b, Formula(Op.OR, (a, f))))
+    return Formula(op, (a, b))  # & | xor <->
+
+
+def _step_explicit(e, u, letter):
+    """af(u, letter): each temporal atom t of the obligation u replaced by af(t, letter)."""
+    support = e.mgr.support(u)
+    if not support:
+        return u
+    return e.mgr.let({v: e.encode(_af(e.atom_of[v], letter)) for v in support}, u)
+
+
 def test_symbolic_steps_equal_letter_by_letter_steps():
     """`AfEngine.row` (one substitution with the letter symbolic, read off the BDD) equals
-    substituting af(t, letter) letter by letter (`step_explicit`), on random obligations
-    and their successors, also when only some atoms occur (letter variables skipped)."""
+    substituting af(t, letter) letter by letter by the textbook rules (`_af`), on random
+    obligations and their successors, also when only some atoms occur (letter variables
+    skipped)."""
     rng = random.Random(fresh(16))
     for _ in range(60):
         atoms = ATOMS[:rng.randint(1, 4)]
@@ -173,5 +214,5 @@ def test_symbolic_steps_equal_letter_by_letter_steps():
                 continue
             seen.add(u)
             row = e.row(u)
-            assert row == [e.step_explicit(u, li) for li in range(len(e.letters))], f
+            assert row == [_step_explicit(e, u, letter) for letter in e.letters], f
             todo.extend(row)

@@ -227,13 +227,12 @@ def test_transient_states_merge_with_equivalent_ones():
     assert translate("X X (a R G a)").num_states == translate("X X G a").num_states == 4
 
 
-def test_minimize_rows_equal_label_minterms():
-    """The per-letter rows of `explore` (read off its split) and of `minimize._rows` (a
-    walk down each label) put each destination on exactly the letters of its label's
-    minterms, on random progression structures."""
+def test_explore_rows_equal_label_minterms():
+    """The per-letter rows of `explore` (read off its split, what `minimize` compares) put
+    each destination on exactly the letters of its label's minterms, on random progression
+    structures."""
     from mas_bdd.automata import new_manager
     from mas_bdd.ltl import is_safety_cosafety_combination, nnf, simplify
-    from mas_bdd.translate.minimize import _rows
     from mas_bdd.translate.progression import explore
 
     rng = random.Random(fresh(1601))
@@ -246,8 +245,8 @@ def test_minimize_rows_equal_label_minterms():
             continue
         s = explore(g, aps, new_manager(aps))
         names = sorted(aps)
-        assert s.rows is not None and _rows(replace(s, rows=None)) == s.rows, f
-        for out, row in zip(s.edges, _rows(s), strict=True):
+        assert s.rows is not None, f
+        for out, row in zip(s.edges, s.rows, strict=True):
             for d, label in out.items():
                 for letter in label.bdd.pick_iter(label, care_vars=names):
                     li = sum(1 << k for k, v in enumerate(names) if letter[v])

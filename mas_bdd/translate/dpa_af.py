@@ -17,8 +17,8 @@ and af is a homomorphism of the Boolean structure (`!`, `&`, `|`, `xor`, `<->`),
 2018, Sect. 3); it commutes with negation, which is why a dual may be the complement.
 
 This is a separate, letter-explicit variant of `progression._Progression`: the DPA
-construction steps many obligations on each letter, and caching af per (atom, letter) and
-per (obligation, letter) is what makes that cheap.
+construction steps many obligations on each letter, and one symbolic step per obligation
+(`row`), read off letter by letter, is what makes that cheap.
 """
 
 from __future__ import annotations
@@ -85,8 +85,6 @@ class AfEngine:
         self._plain: dict[Any, tuple[tuple[str, Formula, bool], ...] | None] = {}
         self._implies: dict[tuple[Any, Any], bool] = {}
         self._encoded: dict[Formula, Any] = {}
-        self._af: dict[tuple[Formula, int], Any] = {}
-        self._step: dict[tuple[Any, int], Any] = {}
         self._names: dict[Any, Formula] = {}
         self._bit = {p: 1 << k for k, p in enumerate(self.aps)}
         self._now: dict[Formula, int] = {}
@@ -260,7 +258,7 @@ class AfEngine:
         """af(u, letter li) for every letter li, from one symbolic step: u with each
         temporal atom t replaced by af(t) over letter variables (`af_symbolic`); the
         letter variables are on top, so the successor on a letter is the first node below
-        them on the letter's path (equal to `step_explicit`, which substitutes per letter)."""
+        them on the letter's path."""
         got = self._rows.get(u)
         if got is None and ~u in self._rows:  # af commutes with negation
             got = self._rows[u] = [~r for r in self._rows[~u]]
@@ -324,56 +322,9 @@ class AfEngine:
         return u
 
     # -- the after function ------------------------------------------------------------
-    def af_formula(self, f: Formula, li: int) -> Any:
-        """af(f, letter li) as a BDD over temporal atoms."""
-        key = (f, li & self.now(f))
-        u = self._af.get(key)
-        if u is None:
-            u = self._compute(f, li)
-            self._af[key] = u
-        return u
-
-    def _compute(self, f: Formula, li: int) -> Any:
-        op, args = f.op, f.args
-        if op is Op.TRUE or op is Op.FALSE:
-            return self.true if op is Op.TRUE else self.false
-        if op is Op.AP:
-            return self.true if f.name in self.letters[li] else self.false
-        if op is Op.NOT:
-            return ~self.af_formula(args[0], li)
-        if op is Op.X:
-            return self.encode(args[0])
-        if op is Op.F or op is Op.G:
-            now, again = self.af_formula(args[0], li), self.encode(f)
-            return now | again if op is Op.F else now & again
-        a, b = self.af_formula(args[0], li), self.af_formula(args[1], li)
-        if op in _BOOLEAN:
-            return self._boolean(op, a, b)
-        again = self.encode(f)
-        if op is Op.U or op is Op.W:
-            return b | (a & again)
-        if op is Op.R or op is Op.M:
-            return b & (a | again)
-        raise ValueError(f"`{f}` is not in negation normal form")
-
     def step(self, u: Any, li: int) -> Any:
         """af(u, letter li) for an obligation u (`row`)."""
         return self.row(u)[li]
-
-    def step_explicit(self, u: Any, li: int) -> Any:
-        """af(u, letter li), substituting af(t, li) for each temporal atom t of u (the
-        reference for `row`)."""
-        key = (u, li & self.mask(u))
-        r = self._step.get(key)
-        if r is None:
-            support = self.mgr.support(u)
-            if support:
-                subst = {v: self.af_formula(self.atom_of[v], li) for v in support}
-                r = self.mgr.let(subst, u)
-            else:
-                r = u
-            self._step[key] = r
-        return r
 
     # -- readable names ----------------------------------------------------------------
     def to_formula(self, u: Any) -> Formula:

@@ -21,7 +21,7 @@ __all__ = ["minimize_blocks", "quotient_flags"]
 def minimize_blocks(s: Structure, flags: Sequence[bool]) -> tuple[Structure, list[int]]:
     """`minimize`, and the class (state of the quotient) of each state of s."""
     n = len(s.edges)
-    rows = _rows(s)
+    rows = s.rows  # `explore` read them off its split, for up to 256 letters
     after: dict[tuple[int, int], set[tuple[int, int]]] = {}  # the pairs' product graph
     for p in range(n):
         for q in range(p + 1, n):
@@ -91,49 +91,3 @@ def quotient_flags(s: Structure, flags: Sequence[bool], quotient: Structure,
             for q in comp:
                 out[q] = flag
     return out
-
-
-MAX_LETTERS = 256
-"""Up to this many letters the pairs' successors are found letter by letter."""
-
-
-def _rows(s: Structure) -> list[list[int]] | None:
-    """Per state, its successor on each letter (None beyond `MAX_LETTERS` letters)."""
-    if s.rows is not None:  # `explore` read them off its split already
-        return s.rows
-    some = next((label for out in s.edges for label in out.values()), None)
-    if some is None:
-        return None
-    bdd = some.bdd
-    names = sorted(bdd.vars)
-    if 2 ** len(names) > MAX_LETTERS:
-        return None
-    # letter bit k is names[k]; walk the labels level by level (`_fill`)
-    levels = sorted(names, key=bdd.level_of_var)
-    order = [(v, 1 << names.index(v)) for v in levels]
-    rows = []
-    for out in s.edges:
-        row = [0] * 2 ** len(names)
-        for d, label in out.items():
-            _fill(bdd, label, order, 0, 0, d, row)
-        rows.append(row)
-    return rows
-
-
-def _fill(bdd: Any, u: Any, order: list[tuple[str, int]], k: int, base: int, d: int,
-          row: list[int]) -> None:
-    """row[letter] = d for the letters in the label u whose variables above `order[k]`
-    are set as in `base` (what enumerating u's minterms over all variables gives)."""
-    if u == bdd.false:
-        return
-    if k == len(order):
-        row[base] = d
-        return
-    var, bit = order[k]
-    if u == bdd.true or u.var != var:  # u does not read this variable
-        _fill(bdd, u, order, k + 1, base, d, row)
-        _fill(bdd, u, order, k + 1, base | bit, d, row)
-        return
-    hi, lo = (~u.high, ~u.low) if u.negated else (u.high, u.low)
-    _fill(bdd, lo, order, k + 1, base, d, row)
-    _fill(bdd, hi, order, k + 1, base | bit, d, row)
