@@ -421,3 +421,22 @@ def test_the_parser_tables_are_cached_and_a_damaged_cache_is_rebuilt(monkeypatch
         assert sorted(p.name for p in saved.parent.iterdir()) == [saved.name]  # no leftovers
     finally:
         lalr._parser.cache_clear()
+
+
+def test_shared_subformulas_print_as_unshared_ones():
+    """`_print` makes the text of a repeated subformula once and reuses it: formulas with
+    heavy sharing (nests of g = x & g | !x & g, as state names have) print as the
+    concatenation rule says and read back as themselves, also when deep."""
+    a, b = parse("a U b"), parse("F c")
+    g = a
+    for k in range(6):
+        x = parse(f"p{k}")
+        g = Formula(Op.OR, (Formula(Op.AND, (x, g)), Formula(Op.AND, (Formula(Op.NOT, (x,)), g))))
+    assert str(g).count("a U b") == 2 ** 6
+    assert parse(str(g)) is g
+    shared = Formula(Op.AND, (Formula(Op.X, (a,)), Formula(Op.G, (Formula(Op.X, (a,)),))))
+    assert str(shared) == "X(a U b) & G X(a U b)"
+    deep, text = b, "F c"
+    for _ in range(3000):
+        deep, text = Formula(Op.X, (Formula(Op.AND, (deep, b)),)), f"X({text} & F c)"
+    assert str(deep) == text

@@ -216,3 +216,43 @@ def test_symbolic_steps_equal_letter_by_letter_steps():
             row = e.row(u)
             assert row == [_step_explicit(e, u, letter) for letter in e.letters], f
             todo.extend(row)
+
+
+def test_edge_labels_put_each_letter_on_its_successor():
+    """`dpa._automaton` builds all of a state's edge labels in one walk over the letters'
+    bits (`_labels`, halves shared between states): on random explicit automata over up
+    to 5 atoms, each letter's minterm lies in exactly one edge of each state, that edge
+    goes to the letter's successor and carries the mark of its colour (one mark per
+    colour), and equal (destination, colour) pairs share one edge."""
+    from mas_bdd.translate.dpa import _automaton
+
+    rng = random.Random(fresh(17))
+    for _ in range(60):
+        aps = tuple(ATOMS[:rng.randint(1, 4)]) + (("e",) if rng.random() < 0.3 else ())
+        n, letters = rng.randint(1, 6), 2 ** len(aps)
+        succ = [[rng.randrange(n) for _ in range(letters)] for _ in range(n)]
+        # a column of one value at times, so that bits go unread
+        for row in succ:
+            if rng.random() < 0.5:
+                bit = 1 << rng.randrange(len(aps))
+                for li in range(letters):
+                    row[li] = row[li & ~bit]
+        colour = [[rng.choice((0, 1, 2)) for _ in range(letters)] for _ in range(n)]
+        for tb in (True, False):
+            cols = colour if tb else [[row[0]] * letters for row in colour]
+            aut = _automaton(aps, succ, cols, [str(q) for q in range(n)], tb)
+            if aut.state_names in (("true",), ("false",)):  # universal or empty: collapsed
+                continue
+            mark_of: dict[int, frozenset] = {}
+            for q in range(n):
+                pairs = list(zip(succ[q], cols[q], strict=True))
+                assert len(aut.edges[q]) == len(set(pairs) if tb else {d for d, _ in pairs})
+                for li in range(letters):
+                    minterm = {p: bool(li >> k & 1) for k, p in enumerate(aps)}
+                    hits = [k for k, (label, _) in enumerate(aut.edges[q])
+                            if aut.bdd.let(minterm, label) == aut.bdd.true]
+                    assert len(hits) == 1
+                    k = hits[0]
+                    assert aut.edges[q][k][1] == succ[q][li]
+                    mark = aut.edge_marks[q][k] if tb else aut.marks[q]
+                    assert mark_of.setdefault(cols[q][li], mark) == mark
