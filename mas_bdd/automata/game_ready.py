@@ -5,25 +5,35 @@ state from the labels seen), complete (a missing edge is a run that dies, i.e. r
 such automata get a rejecting sink) and, unless its acceptance is generalized Büchi, at
 most one mark per state (so that it is a parity condition, see
 :meth:`Automaton.min_even_colours`).
+
+Games on edges (:mod:`mas_bdd.synthesis.edge_games`) take a transition-based automaton
+as it is when its edges have one colour pair, Büchi (colours 0, 1) or co-Büchi (1, 2),
+and splitting it would add states; a parity condition of three colours or more is split
+(`Automaton.state_based`), as no game here reads more colours on edges.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 from .acceptance import AcceptanceKind
 from .automaton import Automaton
 from .export import label_to_str
 
-__all__ = ["AutomatonError", "for_games"]
+__all__ = ["AutomatonError", "edge_colours", "for_games", "split_origins"]
 
 
 class AutomatonError(ValueError):
     """An automaton that no game here can use, with the reason."""
 
 
-def for_games(aut: Automaton) -> Automaton:
+def for_games(aut: Automaton, edges: bool = False) -> Automaton:
     """``aut``, completed with a rejecting sink if needed; AutomatonError if it is not
     deterministic, marks a state with several sets, or cannot reject in a sink. A
-    transition-based automaton is first made state-based (`Automaton.state_based`)."""
+    transition-based automaton is first made state-based (`Automaton.state_based`),
+    unless ``edges`` and it is one that games on edges take (see the module)."""
+    if edges and _keeps_edges(aut):
+        return aut
     aut = aut.state_based()
     bdd = aut.bdd
     for q, out in enumerate(aut.edges):
@@ -70,3 +80,41 @@ def _with_sink(aut: Automaton) -> Automaton:
     names = None if aut.state_names is None else (*aut.state_names, "sink")
     return Automaton(aut.aps, bdd, sink + 1, aut.initial, tuple(edges), acc,
                      (*aut.marks, mark), names)
+
+
+def edge_colours(aut: Automaton) -> list[list[int]]:
+    """Per state, per edge, a min-even colour of a transition-based automaton (a run
+    accepts iff the least colour of the edges it takes infinitely often is even): the
+    colours :meth:`Automaton.min_even_colours` gives states carrying the edges' marks."""
+    sets = sorted({m for out in aut.edge_marks for m in out}, key=sorted)
+    bdd = aut.bdd
+    # one state per mark set, each looping on itself: only its marks matter
+    carrier = Automaton(aut.aps, bdd, len(sets), 0, [((bdd.true, i),) for i in range(len(sets))],
+                        aut.acceptance, sets)
+    colour = dict(zip(sets, carrier.min_even_colours(), strict=True))
+    return [[colour[m] for m in out] for out in aut.edge_marks]
+
+
+def split_origins(aut: Automaton) -> tuple[Automaton, list[int]]:
+    """``aut.state_based()`` and, per state of it, the state of ``aut`` it splits (read
+    from the state names, which `state_based` carries over)."""
+    named = dataclasses.replace(aut, state_names=tuple(str(q) for q in range(aut.num_states)))
+    split = named.state_based()
+    origins = [int(name) for name in split.state_names]
+    names = None if aut.state_names is None else tuple(aut.state_names[q] for q in origins)
+    return dataclasses.replace(split, state_names=names), origins
+
+
+def _keeps_edges(aut: Automaton) -> bool:
+    """Whether ``aut`` is deterministic, complete and transition-based with one colour
+    pair on its edges (Büchi or co-Büchi), and smaller than its state-based form."""
+    if not aut.transition_based or not aut.is_deterministic() or not aut.is_complete():
+        return False
+    kind = aut.acceptance.kind
+    if kind is AcceptanceKind.GENERALIZED_BUCHI or any(len(m) > 1 for out in aut.edge_marks
+                                                        for m in out):
+        return False
+    used = {c for out in edge_colours(aut) for c in out}
+    # two colours of different parity: Büchi if the even one is the lesser, else co-Büchi
+    return (len(used) == 2 and (max(used) - min(used)) % 2 == 1
+            and aut.state_based().num_states > aut.num_states)

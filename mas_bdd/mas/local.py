@@ -43,6 +43,7 @@ from mas_bdd.mas.setup import Clock, Layout, ProblemError, build_agents, holds, 
 from mas_bdd.progress import ProgressEvent, Reporter
 from mas_bdd.symbolic import BDDNode, Context, IntVar
 from mas_bdd.synthesis import ControllerKind, Game, ProductAgent, Solved, permissive
+from mas_bdd.synthesis.edge_games import solve_edges
 
 log = logging.getLogger(__name__)
 
@@ -61,9 +62,15 @@ class Local:
 def solve_local(ctx: Context, product: ProductAgent, name: str, initial: dict[IntVar, int],
                 kind: ControllerKind | None, clock: Clock, hook=None) -> Local:
     """The local game of one agent (step 1 of the proposed method); ``kind`` None skips
-    the controller relation (the caller takes a strategy from ``solved``)."""
+    the controller relation (the caller takes a strategy from ``solved``).  A product
+    with a transition-based automaton is solved on its edges (see
+    :mod:`mas_bdd.synthesis.edge_games`), the result carried over to its state-based
+    variables."""
     game = Game(ctx, [product.player()], [product.model.admissible], hook)
-    sol = clock.run("local", solve_tasks, game, [product], [name])
+    if product.edges is not None:
+        sol = clock.run("local", solve_edges, game, product)
+    else:
+        sol = clock.run("local", solve_tasks, game, [product], [name])
     here = {v: initial[v] for v in product.state}
     if sol.memory is not None:
         here[sol.memory.var] = sol.memory.initial

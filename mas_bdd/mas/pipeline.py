@@ -126,7 +126,10 @@ def synthesize(problem: Problem, method: Method | str = Method.PROPOSED,
 def _synthesize(problem: Problem, method: Method, local: ControllerKind, ctx: Context,
                 layout: Layout, progress: Report | None, reporter: Reporter, clock: Clock,
                 start: float, workers: int, condition: Condition, tries: int) -> Result:
-    tasks = translate_tasks(problem, clock)
+    # one agent's local game is the whole proposed method then: it may be solved on the
+    # automaton's edges; the other games read colours on states
+    alone = method is Method.PROPOSED and len(problem.agents) == 1 and not problem.barriers
+    tasks = translate_tasks(problem, clock, edges=alone)
     products, initial, avoided = build_agents(problem, tasks, clock, ctx, layout)
     clock.agent = None
     hook = None
@@ -150,7 +153,7 @@ def _synthesize(problem: Problem, method: Method, local: ControllerKind, ctx: Co
                       run.ordering)
     constraints = [p.model.admissible for p in products]
     if method is Method.PROPOSED:
-        if len(products) == 1 and not problem.barriers:
+        if alone:
             # one agent and no barrier: step 3 would solve the same game again
             name = clock.agent = problem.agents[0].name
             one = solve_local(ctx, products[0], name, initial, None, clock, hook)

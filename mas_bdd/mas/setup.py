@@ -88,6 +88,16 @@ class Layout(Enum):
     INTERLEAVED = "interleaved"
 
 
+def _automaton_vars(agent: Agent, aut: Automaton) -> list[tuple[str, int]]:
+    """The agent's automaton-state variable ``<name>.q`` over the states of the
+    state-based form, and for a transition-based automaton ``<name>.qe`` beside it (the
+    product on the edges, see :meth:`ProductAgent.build`)."""
+    out = [(f"{agent.name}.q", aut.state_based().num_states)]
+    if aut.transition_based:
+        out.append((f"{agent.name}.qe", aut.num_states))
+    return out
+
+
 def _declare(
     ctx: Context, problem: Problem, automata: list, layout: Layout
 ) -> list[tuple[list[IntVar], IntVar, IntVar]]:
@@ -96,7 +106,7 @@ def _declare(
     out = []
     if layout is Layout.AGENTS:
         for a, aut in zip(agents, automata, strict=True):
-            (q,) = ctx.declare_block([(f"{a.name}.q", aut.num_states)], reuse=True)
+            q, *_ = ctx.declare_block(_automaton_vars(a, aut), reuse=True)
             x = ctx.declare_block([(f"{a.name}.x{d}", n) for d, n in enumerate(a.grid.shape)],
                                   reuse=True)
             (u,) = ctx.declare_block([(f"{a.name}.u", len(a.inputs))], primed=False, reuse=True)
@@ -110,8 +120,9 @@ def _declare(
     dims = max(len(a.position_dims) for a in agents)
     split = dims // 2  # inputs after this many position dimensions
     inputs = declare_inputs() if split == 0 else []
-    qs = ctx.declare_block([(f"{a.name}.q", aut.num_states)
-                            for a, aut in zip(agents, automata, strict=True)], reuse=True)
+    qs = [v for v in ctx.declare_block([s for a, aut in zip(agents, automata, strict=True)
+                                        for s in _automaton_vars(a, aut)], reuse=True)
+          if v.name.endswith(".q")]
     xs: list[dict[int, IntVar]] = [{} for _ in agents]
     for k in range(dims):
         if k == split and split > 0:
@@ -169,25 +180,32 @@ def _initial_cell(agent: Agent, model: SymbolicModel, avoided: set[str]) -> dict
     return model.cell_values(cell)
 
 
-def _task(agent: Agent, clock: Clock) -> tuple[Formula | None, Automaton]:
-    """The agent's formula (None for an automaton task) and its game-ready automaton."""
+def _task(agent: Agent, clock: Clock, edges: bool) -> tuple[Formula | None, Automaton]:
+    """The agent's formula (None for an automaton task) and its game-ready automaton,
+    transition-based where ``edges`` and games on edges take it (see ``for_games``)."""
     try:
         if agent.automaton is not None:
-            return None, for_games(agent.automaton)
+            return None, for_games(agent.automaton, edges)
         f = clock.run("translation", parse, agent.formula)
-        return f, clock.run("translation", translate, f)
+        if not edges:
+            return f, clock.run("translation", translate, f)
+        return f, for_games(clock.run("translation", translate, f, transition_based=True),
+                            edges)
     except (LTLSyntaxError, TranslationError) as e:
         raise _task_error(agent, e) from e
     except AutomatonError as e:
         raise ProblemError(f"agent {agent.name!r}: {e}", agent.name, "automaton") from e
 
 
-def translate_tasks(problem: Problem, clock: Clock) -> list[tuple[Formula | None, Automaton]]:
-    """Every agent's (formula, game-ready automaton), see :func:`_task`."""
+def translate_tasks(problem: Problem, clock: Clock, edges: bool = False
+                    ) -> list[tuple[Formula | None, Automaton]]:
+    """Every agent's (formula, game-ready automaton), see :func:`_task`; ``edges`` for a
+    run whose only game is one agent's local one (:func:`mas_bdd.mas.local.solve_local`
+    solves it on the edges), as every other game reads colours on states."""
     tasks = []
     for a in problem.agents:
         clock.agent = a.name
-        tasks.append(_task(a, clock))
+        tasks.append(_task(a, clock, edges))
     return tasks
 
 

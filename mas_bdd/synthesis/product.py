@@ -9,6 +9,15 @@ An atom is given by two predicates over cells, where it must and where it may ho
 possible letters, and the product moves to ``δ(q, ℓ)`` for each of them (the adversary
 chooses, as the concrete point inside the cell decides).  Where the two predicates agree
 the product is deterministic.
+
+A transition-based automaton (one colour pair, see :func:`~mas_bdd.automata.for_games`)
+gives two products: the state-based one, on ``state_based()`` (what the global step,
+the verifier, the simulation and controller files read), and, as its
+:class:`EdgeView`, the product on the automaton itself, whose acceptance is a set of
+product transitions: the colour of ``(x̂, q) --û--> (x̂', q')`` is that of the edge
+``q --L(x̂')--> q'``, a BDD over ``(q, x', q')`` with no extra state.  Where a cell lets
+several letters take edges of both colours from ``q`` to ``q'``, the odd colour counts:
+the adversary picks the letter, and the states after are the same.
 """
 
 from __future__ import annotations
@@ -19,6 +28,7 @@ from typing import Any
 
 from mas_bdd.abstraction import SymbolicModel
 from mas_bdd.automata import AcceptanceKind
+from mas_bdd.automata.game_ready import edge_colours, split_origins
 from mas_bdd.symbolic import BDDNode, Context, IntVar
 from mas_bdd.synthesis.game import Player
 
@@ -71,17 +81,31 @@ def good_states(automaton: Any) -> set[int]:
     return {q for q, c in enumerate(automaton.min_even_colours()) if c % 2 == 0}
 
 
+@dataclass(frozen=True)
+class EdgeView:
+    """The task on a transition-based automaton: ``product`` (whose ``accepting`` is over
+    ``(q, x', q')``: the transitions of even colour, see the module) and ``origin``, over
+    the state-based product's ``q`` and this one's: which state each split state is."""
+
+    product: ProductAgent
+    origin: BDDNode
+    buchi: bool  # the even colour is the lesser (□◇ even), else co-Büchi (◇□ even)
+
+
 @dataclass
 class ProductAgent:
-    """One agent's model, automaton and their product relation over (x, q, u, x', q')."""
+    """One agent's model, automaton and their product relation over (x, q, u, x', q');
+    ``edges`` when the automaton was transition-based (see the module)."""
 
     model: SymbolicModel
     automaton: Any  # mas_bdd.automata.Automaton (deterministic, complete)
     q: IntVar
     atoms: dict[str, Atom]  # atomic proposition -> (must, may) predicates over x
     transitions: BDDNode  # T ∧ Δ
-    accepting: BDDNode  # over q: the automaton's good states (see good_states)
+    accepting: BDDNode  # over q: the good states (see good_states); an EdgeView's product:
+    # over (q, x', q'), the transitions of even colour
     delta: BDDNode  # Δ(q, x', q'): the automaton's edges on the successor cell's letters
+    edges: EdgeView | None = None
 
     @property
     def ctx(self) -> Context:
@@ -142,25 +166,59 @@ class ProductAgent:
     def build(
         cls, model: SymbolicModel, automaton: Any, q: IntVar, atoms: Mapping[str, Atom]
     ) -> ProductAgent:
-        """``T(x,u,x') ∧ Δ(q, L(x'), q')`` where Δ is the automaton's edge relation."""
+        """``T(x,u,x') ∧ Δ(q, L(x'), q')`` where Δ is the automaton's edge relation; a
+        transition-based automaton (of one colour pair) gives the product on
+        ``state_based()`` with the product on itself as its ``edges``, over the automaton
+        variable ``<q>e`` (declared here unless the caller put it in its layout)."""
         ctx = model.ctx
         missing = sorted(set(automaton.aps) - set(atoms))
         if missing:
             raise ValueError(f"no predicate for atomic propositions {missing}")
-        if q.card != automaton.num_states:
+        split, origins = (split_origins(automaton) if automaton.transition_based
+                          else (automaton, []))
+        if q.card != split.num_states:
             raise ValueError("automaton-state variable does not match the automaton")
-        if automaton.transition_based:
-            raise ValueError("the product reads acceptance on automaton states; make the "
-                             "automaton state-based first (for_games or state_based())")
         post_atoms = {a: (ctx.prime(must, model.x), ctx.prime(may, model.x))
                       for a, (must, may) in atoms.items()}
-        q_post = ctx.post(q)
-        delta = ctx.false
-        for src in range(automaton.num_states):
-            here = ctx.eq(q, src)
-            for label, dst in automaton.edges[src]:
+        delta = _edge_relation(ctx, split, q, post_atoms)
+        accepting = ctx.in_set(q, sorted(good_states(split)))
+        product = cls(model, split, q, dict(atoms), model.transitions & delta, accepting, delta)
+        if automaton.transition_based:
+            product.edges = _edge_view(product, automaton, origins, post_atoms)
+        return product
+
+
+def _edge_relation(ctx: Context, automaton: Any, q: IntVar, post_atoms: Mapping[str, Atom],
+                   colour: Any = None) -> BDDNode:
+    """``Δ(q, x', q')``, or with ``colour`` (a predicate on (state, edge index)) the part
+    of the edges it selects."""
+    q_post = ctx.post(q)
+    delta = ctx.false
+    for src in range(automaton.num_states):
+        here = ctx.eq(q, src)
+        for i, (label, dst) in enumerate(automaton.edges[src]):
+            if colour is None or colour(src, i):
                 guard = transfer_label(automaton.bdd, label, ctx, post_atoms)
                 delta |= here & guard & ctx.eq(q_post, dst)
-        transitions = model.transitions & delta
-        accepting = ctx.in_set(q, sorted(good_states(automaton)))
-        return cls(model, automaton, q, dict(atoms), transitions, accepting, delta)
+    return delta
+
+
+def _edge_view(split: ProductAgent, automaton: Any, origins: list[int],
+               post_atoms: Mapping[str, Atom]) -> EdgeView:
+    """The product on the transition-based ``automaton`` beside ``split``, its product
+    on ``state_based()`` (whose states split ``origins``)."""
+    ctx, model = split.ctx, split.model
+    colours = edge_colours(automaton)
+    used = {c for out in colours for c in out}
+    if len(used) != 2 or (max(used) - min(used)) % 2 == 0:
+        raise ValueError("games on edges take one colour pair (Büchi or co-Büchi); make the "
+                         "automaton state-based first (for_games or state_based())")
+    (q,) = ctx.declare_block([(f"{split.q.name}e", automaton.num_states)], reuse=True)
+    delta = _edge_relation(ctx, automaton, q, post_atoms)
+    odd = _edge_relation(ctx, automaton, q, post_atoms, lambda s, i: colours[s][i] % 2 == 1)
+    product = ProductAgent(model, automaton, q, split.atoms, model.transitions & delta,
+                           delta & ~odd, delta)
+    origin = ctx.false
+    for s, o in enumerate(origins):
+        origin |= ctx.eq(split.q, s) & ctx.eq(q, o)
+    return EdgeView(product, origin, min(used) % 2 == 0)
