@@ -1,0 +1,271 @@
+"""Games on the edges of transition-based automata, against two oracles.
+
+Random nondeterministic models (random affine dynamics on a 4 x 4 torus, random regions,
+letters ambiguous on the cells a region cuts) times random deterministic complete
+transition-based Büchi and co-Büchi automata.  On each:
+
+* the edge game's winning region equals the explicit solver's on the explicit product
+  graph (plain Python: successors with the colour of the automaton edge each letter
+  takes, read from the generator's own marks), and, carried over to the state-based
+  product, the state-based game's (``buchi`` / ``solve_cobuchi``) on ``state_based()``;
+* the progress controller allows only admissible inputs, exactly on the winning region,
+  and its explicit closed loop stays there and accepts on every path: no cycle of bad
+  transitions (Büchi), no cycle through a bad transition (co-Büchi).
+
+Then whole one-agent runs on the shipped specs: the same cells won as with state-based
+automata, and the independent verifier (which reads the state-based automaton) accepts
+the controller.
+"""
+
+from __future__ import annotations
+
+import itertools
+import random
+from pathlib import Path
+
+import networkx as nx
+import numpy as np
+import pytest
+from seeds import fresh
+
+from mas_bdd.abstraction import (
+    Affine,
+    Approximation,
+    Grid,
+    Region,
+    SymbolicModel,
+    cell_mask,
+    declare_agent,
+)
+from mas_bdd.automata import Acceptance, AcceptanceKind, Automaton, for_games
+from mas_bdd.automata.bdd import new_manager
+from mas_bdd.io.spec import load_spec
+from mas_bdd.mas import synthesize, verify
+from mas_bdd.mas.setup import Clock, translate_tasks
+from mas_bdd.progress import Reporter
+from mas_bdd.symbolic import Context
+from mas_bdd.synthesis import Game, ProductAgent, buchi, solve_cobuchi
+from mas_bdd.synthesis.edge_games import edge_buchi, edge_cobuchi, solve_edges
+
+APS = ("p", "r")
+LETTERS = [dict(zip(APS, v, strict=True)) for v in itertools.product((False, True), repeat=2)]
+SPECS = Path(__file__).resolve().parent.parent / "specs"
+
+
+def random_automaton(rng: random.Random, buchi_kind: bool) -> Automaton:
+    """A deterministic complete automaton over p, r with marks {0} or {} on its edges,
+    both used; each letter of each state picks a destination and a mark."""
+    bdd = new_manager(APS)
+    n = rng.randint(1, 4)
+    while True:
+        edges, marks = [], []
+        for _ in range(n):
+            by: dict[tuple[int, bool], object] = {}
+            for lt in LETTERS:
+                key = (rng.randrange(n), rng.random() < 0.4)
+                by[key] = by.get(key, bdd.false) | bdd.cube(lt)
+            edges.append([(label, dst) for (dst, _), label in by.items()])
+            marks.append([frozenset({0}) if m else frozenset() for (_, m) in by])
+        used = {m for out in marks for m in out}
+        if len(used) == 2:
+            kind = AcceptanceKind.BUCHI if buchi_kind else AcceptanceKind.COBUCHI
+            return Automaton(APS, bdd, n, 0, edges, Acceptance(kind, 1), edge_marks=marks)
+
+
+def random_model(rng: random.Random):
+    """A nondeterministic random affine model on a 4 x 4 torus, with atoms p, r on random
+    boxes (may: the cells meeting it; must: the same, or the cells inside it)."""
+    ctx = Context()
+    grid = Grid((0.0, 0.0), (3.0, 3.0), (1.0, 1.0), periodic=(4.0, 4.0))
+    # a torus, near the identity: the reach boxes are a little wider than a cell and
+    # rarely aligned with the grid, so some inputs have several successors
+    a = np.eye(2) + np.array([[rng.uniform(-.05, .05) for _ in range(2)] for _ in range(2)])
+    moves = [(0, 0), (1, 0), (-1, 0), (0, 1), (0, -1)]
+    inputs = np.array([(dx + rng.uniform(-.3, .3), dy + rng.uniform(-.3, .3))
+                       for dx, dy in rng.sample(moves, 4)])
+    dyn = Affine(a, np.eye(2), [rng.uniform(-.1, .1), rng.uniform(-.1, .1)])
+    x, u = declare_agent(ctx, "a", grid, len(inputs))
+    model = SymbolicModel.build(ctx, grid, inputs, dyn, x, u)
+    masks = {}
+    for ap in APS:
+        lo = (rng.uniform(-0.5, 2.5), rng.uniform(-0.5, 2.5))
+        region = Region(ap, lo, (lo[0] + rng.uniform(0.6, 2), lo[1] + rng.uniform(0.6, 2)))
+        may = cell_mask(grid, region, Approximation.OUTER)
+        # exact (one letter per cell) or ambiguous on the cells the region cuts
+        must = may if rng.random() < 0.5 else cell_mask(grid, region, Approximation.INNER)
+        masks[ap] = (must, may)
+    atoms = {ap: (model.cell_predicate(must), model.cell_predicate(may))
+             for ap, (must, may) in masks.items()}
+    return ctx, grid, model, masks, atoms
+
+
+def letters_at(masks, cell) -> list[dict[str, bool]]:
+    values = [[True] if must[cell] else [False, True] if may[cell] else [False]
+              for must, may in (masks[ap] for ap in APS)]
+    return [dict(zip(APS, v, strict=True)) for v in itertools.product(*values)]
+
+
+def edge_taken(aut: Automaton, q: int, letter) -> tuple[int, bool]:
+    """The destination of q's edge on ``letter`` and whether it carries set 0."""
+    (hit,) = [(dst, 0 in aut.edge_marks[q][i]) for i, (label, dst) in enumerate(aut.edges[q])
+              if aut.bdd.let(letter, label) == aut.bdd.true]
+    return hit
+
+
+def explicit_product(ctx, grid, model, aut, masks):
+    """Allowed inputs and successors ``(state, good)`` of the explicit product."""
+    buchi_kind = aut.acceptance.kind is AcceptanceKind.BUCHI
+    states = [(*c, q) for c in itertools.product(*(range(n) for n in grid.shape))
+              for q in range(aut.num_states)]
+    succ: dict = {}
+    for t in ctx.values(model.transitions, [*model.x, model.u, *model.x_post]):
+        cell, k, nxt = t[:2], t[2], t[3:]
+        for q in range(aut.num_states):
+            for lt in letters_at(masks, nxt):
+                dst, marked = edge_taken(aut, q, lt)
+                succ.setdefault(((*cell, q), k), set()).add(((*nxt, dst), marked == buchi_kind))
+    allowed = {s: sorted(k for (s2, k) in succ if s2 == s) for s in states}
+    return states, allowed, succ
+
+
+def explicit_split_product(ctx, grid, model, split, masks):
+    """As :func:`explicit_product` on a state-based automaton: a transition is good when
+    it enters a state whose colour is even (marked for Büchi, unmarked for co-Büchi)."""
+    buchi_kind = split.acceptance.kind is AcceptanceKind.BUCHI
+    states = [(*c, q) for c in itertools.product(*(range(n) for n in grid.shape))
+              for q in range(split.num_states)]
+    succ: dict = {}
+    for t in ctx.values(model.transitions, [*model.x, model.u, *model.x_post]):
+        cell, k, nxt = t[:2], t[2], t[3:]
+        for q in range(split.num_states):
+            for lt in letters_at(masks, nxt):
+                dst = split.step(q, lt)
+                good = (0 in split.marks[dst]) == buchi_kind
+                succ.setdefault(((*cell, q), k), set()).add(((*nxt, dst), good))
+    allowed = {s: sorted(k for (s2, k) in succ if s2 == s) for s in states}
+    return states, allowed, succ
+
+
+def explicit_winning(states, allowed, succ, buchi_kind: bool) -> set:
+    """νZ.μY (Büchi) or μY.νZ (co-Büchi) of CPre((good ∧ Z) ∨ Y), on explicit sets."""
+    def cpre(z, y):
+        return {s for s in states if any(
+            all((g and t in z) or t in y for t, g in succ[(s, k)]) for k in allowed[s])}
+
+    if buchi_kind:
+        z = set(states)
+        while True:
+            y: set = set()
+            while (nxt := cpre(z, y)) != y:
+                y = nxt
+            if y == z:
+                return z
+            z = y
+    y = set()
+    while True:
+        z = set(states)
+        while (nxt := cpre(z, y)) != z:
+            z = nxt
+        if z == y:
+            return y
+        y = z
+
+
+def check_closed_loop(ctrl, state_vars, allowed, succ, winning, buchi_kind):
+    """Inputs admissible, domain = winning, closed loop inside and accepting."""
+    loop = nx.DiGraph()
+    for s in winning:
+        inputs = [k for (k,) in ctrl.allowed_inputs(dict(zip(state_vars, s, strict=True)))]
+        assert inputs and set(inputs) <= set(allowed[s]), s
+        for k in inputs:
+            for t, good in succ[(s, k)]:
+                assert t in winning, (s, k, t)
+                loop.add_edge(s, t)
+                loop[s][t].setdefault("bad", False)
+                loop[s][t]["bad"] |= not good
+    bad = [(s, t) for s, t, d in loop.edges(data=True) if d["bad"]]
+    if buchi_kind:  # every cycle takes a good transition
+        assert nx.is_directed_acyclic_graph(loop.edge_subgraph(bad))
+    else:  # no cycle takes a bad one
+        assert all(not nx.has_path(loop, t, s) for s, t in bad)
+
+
+@pytest.mark.parametrize("buchi_kind", [True, False])
+@pytest.mark.parametrize("seed", range(40))
+def test_edge_games_match_explicit_and_state_based(seed, buchi_kind):
+    rng = random.Random(fresh(f"edge games {seed} {buchi_kind}"))
+    aut = random_automaton(rng, buchi_kind)
+    ctx, grid, model, masks, atoms = random_model(rng)
+    split = aut.state_based()
+    (q,) = ctx.declare_block([("q", split.num_states)])
+    prod = ProductAgent.build(model, aut, q, atoms)
+    assert prod.edges is not None and prod.edges.buchi == buchi_kind
+    edged = prod.edges.product
+    # the edge game on the automaton itself, against the explicit solver
+    edge_game = Game(ctx, [edged.player()], [model.admissible])
+    solve = edge_buchi if buchi_kind else edge_cobuchi
+    ctrl = solve(edge_game, edged.accepting)
+    states, allowed, succ = explicit_product(ctx, grid, model, aut, masks)
+    expected = explicit_winning(states, allowed, succ, buchi_kind)
+    assert set(ctx.values(ctrl.winning, list(edged.state))) == expected
+    check_closed_loop(ctrl, edged.state, allowed, succ, expected, buchi_kind)
+    # carried over to the split automaton: the state-based game's region, and a
+    # controller whose closed loop on the explicit split product accepts
+    game = Game(ctx, [prod.player()], [model.admissible])
+    solved = solve_edges(game, prod)
+    want = (buchi(game, prod.accepting) if buchi_kind
+            else solve_cobuchi(game, prod.accepting)).winning
+    assert solved.winning == want
+    lifted = solved.strategy()
+    assert lifted.domain() == want
+    states, allowed, succ = explicit_split_product(ctx, grid, model, split, masks)
+    check_closed_loop(lifted, prod.state, allowed, succ, set(ctx.values(want, list(prod.state))),
+                      buchi_kind)
+
+
+def edge_specs() -> list[str]:
+    """The shipped one-agent specs whose automaton games on edges keep."""
+    out = []
+    for path in sorted(SPECS.glob("*.toml")):
+        problem = load_spec(path)
+        if len(problem.agents) == 1 and not problem.barriers:
+            ((_, aut),) = translate_tasks(problem, Clock(Reporter(None)), edges=True)
+            if aut.transition_based:
+                out.append(path.name)
+    return out
+
+
+@pytest.mark.parametrize("spec", edge_specs())
+def test_one_agent_specs_same_cells_and_verified(spec):
+    """A one-agent run of the proposed method on edges wins the same cells as the
+    monolithic method (state-based automata, the conjunction's games), and its
+    controller verifies."""
+    problem = load_spec(SPECS / spec)
+    run = synthesize(problem)
+    base = synthesize(problem, method="monolithic")
+    assert run.agents[0].edges is not None and base.agents[0].edges is None
+    assert run.realizable == base.realizable
+    if run.realizable:
+        assert won_cells(run) == won_cells(base)
+        assert verify(run).verified
+
+
+def won_cells(result) -> int:
+    """Cells won from every automaton state a run can start in there."""
+    ctx, agent = result.ctx, result.agents[0]
+    won = ctx.forall(~agent.initial_states() | result.controller.domain(), [agent.q])
+    return ctx.count(won, list(agent.model.x))
+
+
+def test_for_games_keeps_edges_only_for_one_colour_pair():
+    """Büchi and co-Büchi edges are kept where splitting adds states; a weak automaton
+    (no split) and parity automata of three colours or more are split."""
+    from mas_bdd.translate import translate
+
+    for text, kept in [("GF a & GF b", True), ("FG a", True), ("FG a | FG b", True),
+                       ("G(a -> F b)", True), ("F a & G !b", False),
+                       ("GF a -> GF b", False), ("(GF a & FG b) | (GF c & FG d)", False)]:
+        tb = translate(text, transition_based=True)
+        aut = for_games(tb, edges=True)
+        assert aut.transition_based == kept, text
+        assert not for_games(tb).transition_based
