@@ -45,7 +45,7 @@ def edge_buchi(game: Game, good: BDDNode, safe: BDDNode | None = None) -> Contro
         frontier = y
         while frontier != ctx.false:
             if game.on_iteration:
-                game.on_iteration("edge Büchi", len(moves), y)
+                game.on_iteration("reach", len(moves), y)
             known_post = None if game.deterministic else good_z | ctx.prime(y, game.state_vars)
             # one successor: a pair into the older layers or along a good transition
             # put its state in those layers already, so only the frontier matters
@@ -75,7 +75,7 @@ def edge_cobuchi(game: Game, good: BDDNode, safe: BDDNode | None = None) -> Cont
             moves = _moves(game, z, (good & ctx.prime(z, game.state_vars)) | y_post)
             nxt = ctx.exist(moves, game.input_vars)
             if game.on_iteration:
-                game.on_iteration("edge co-Büchi", len(parts) + 1, nxt)
+                game.on_iteration("safety", len(parts) + 1, nxt)
             if nxt == z:
                 break
             z = nxt
