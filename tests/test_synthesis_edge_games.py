@@ -19,6 +19,7 @@ the controller.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import random
 from pathlib import Path
@@ -248,6 +249,25 @@ def test_one_agent_specs_same_cells_and_verified(spec):
     if run.realizable:
         assert won_cells(run) == won_cells(base)
         assert verify(run).verified
+
+
+def test_automaton_task_on_edges():
+    """patrol-1-agent with its task given as the translator's transition-based automaton
+    (as a spec's HOA file gives it): solved on the edges, the same cells as the formula's
+    monolithic run, verified; two such agents split the automaton for the global game."""
+    from mas_bdd.translate import translate
+
+    problem = load_spec(SPECS / "patrol-1-agent.toml")
+    (agent,) = problem.agents
+    tb = for_games(translate(agent.formula, transition_based=True), edges=True)
+    assert tb.transition_based
+    given = dataclasses.replace(problem, agents=(dataclasses.replace(agent, automaton=tb),))
+    run = synthesize(given)
+    assert run.agents[0].edges is not None
+    assert won_cells(run) == won_cells(synthesize(problem, method="monolithic"))
+    assert verify(run).verified
+    mono = synthesize(given, method="monolithic")
+    assert mono.agents[0].edges is None and won_cells(mono) == won_cells(run)
 
 
 def won_cells(result) -> int:

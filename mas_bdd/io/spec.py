@@ -163,7 +163,8 @@ def _check_size(r: Reader, grid: Grid, num_inputs: int, name: str,
 
 
 def _automaton(r: Reader, value: Any, field: str) -> Automaton:
-    """The HOA file named by ``value`` (relative to the spec's folder), game-ready."""
+    """The HOA file named by ``value`` (relative to the spec's folder), game-ready (on
+    its edges where games on edges take it; a run that needs states splits it then)."""
     where = Path(r.path).parent / r.text(value, field)
     try:
         text = where.read_text(encoding="utf-8")
@@ -172,7 +173,7 @@ def _automaton(r: Reader, value: Any, field: str) -> Automaton:
     except (OSError, UnicodeDecodeError) as e:
         raise r.fail(field, f"cannot read {where}: {e}") from None
     try:
-        return for_games(from_hoa(text, one_start=True))
+        return for_games(from_hoa(text, one_start=True), edges=True)
     except HOAError as e:
         raise r.fail(field, f"{where}: {e}") from None
     except AutomatonError as e:
