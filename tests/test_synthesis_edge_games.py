@@ -1,7 +1,8 @@
 """Games on the edges of transition-based automata, against two oracles.
 
-Random nondeterministic models (random affine dynamics on a 4 x 4 torus, random regions,
-letters ambiguous on the cells a region cuts) times random deterministic complete
+Random models (random affine dynamics on a 4 x 4 torus with several successors and
+letters ambiguous on the cells a region cuts, or deterministic moves and exact letters,
+which the fixpoints take a shortcut on) times random deterministic complete
 transition-based Büchi and co-Büchi automata.  On each:
 
 * the edge game's winning region equals the explicit solver's on the explicit product
@@ -37,6 +38,7 @@ from mas_bdd.abstraction import (
     SymbolicModel,
     cell_mask,
     declare_agent,
+    single_integrator,
 )
 from mas_bdd.automata import Acceptance, AcceptanceKind, Automaton, for_games
 from mas_bdd.automata.bdd import new_manager
@@ -58,12 +60,14 @@ def random_automaton(rng: random.Random, buchi_kind: bool) -> Automaton:
     both used; each letter of each state picks a destination and a mark."""
     bdd = new_manager(APS)
     n = rng.randint(1, 4)
+    marked = rng.uniform(0.2, 0.8)
     while True:
         edges, marks = [], []
-        for _ in range(n):
+        for q in range(n):
             by: dict[tuple[int, bool], object] = {}
             for lt in LETTERS:
-                key = (rng.randrange(n), rng.random() < 0.4)
+                dst = q if rng.random() < 0.3 else rng.randrange(n)
+                key = (dst, rng.random() < marked)
                 by[key] = by.get(key, bdd.false) | bdd.cube(lt)
             edges.append([(label, dst) for (dst, _), label in by.items()])
             marks.append([frozenset({0}) if m else frozenset() for (_, m) in by])
@@ -73,18 +77,25 @@ def random_automaton(rng: random.Random, buchi_kind: bool) -> Automaton:
             return Automaton(APS, bdd, n, 0, edges, Acceptance(kind, 1), edge_marks=marks)
 
 
-def random_model(rng: random.Random):
-    """A nondeterministic random affine model on a 4 x 4 torus, with atoms p, r on random
-    boxes (may: the cells meeting it; must: the same, or the cells inside it)."""
+def random_model(rng: random.Random, deterministic: bool):
+    """A random model on a 4 x 4 torus, with atoms p, r on random boxes (may: the cells
+    meeting it; must: the same, or the cells inside it); ``deterministic``: a single
+    integrator moving by whole cells, with exact atoms (a deterministic product)."""
     ctx = Context()
     grid = Grid((0.0, 0.0), (3.0, 3.0), (1.0, 1.0), periodic=(4.0, 4.0))
-    # a torus, near the identity: the reach boxes are a little wider than a cell and
-    # rarely aligned with the grid, so some inputs have several successors
-    a = np.eye(2) + np.array([[rng.uniform(-.05, .05) for _ in range(2)] for _ in range(2)])
-    moves = [(0, 0), (1, 0), (-1, 0), (0, 1), (0, -1)]
-    inputs = np.array([(dx + rng.uniform(-.3, .3), dy + rng.uniform(-.3, .3))
-                       for dx, dy in rng.sample(moves, 4)])
-    dyn = Affine(a, np.eye(2), [rng.uniform(-.1, .1), rng.uniform(-.1, .1)])
+    # fewer choices where the controller sees every letter coming, so that not all wins
+    moves = rng.sample([(0, 0), (1, 0), (-1, 0), (0, 1), (0, -1)],
+                       rng.randint(2, 3) if deterministic else 5)
+    if deterministic:
+        dyn, inputs = single_integrator(2), np.array(moves, dtype=float)
+    else:
+        # near the identity: the reach boxes are a little wider than a cell and rarely
+        # aligned with the grid, so some inputs have several successors
+        a = np.eye(2) + np.array([[rng.uniform(-.05, .05) for _ in range(2)]
+                                  for _ in range(2)])
+        inputs = np.array([(dx + rng.uniform(-.3, .3), dy + rng.uniform(-.3, .3))
+                           for dx, dy in moves])
+        dyn = Affine(a, np.eye(2), [rng.uniform(-.1, .1), rng.uniform(-.1, .1)])
     x, u = declare_agent(ctx, "a", grid, len(inputs))
     model = SymbolicModel.build(ctx, grid, inputs, dyn, x, u)
     masks = {}
@@ -93,7 +104,8 @@ def random_model(rng: random.Random):
         region = Region(ap, lo, (lo[0] + rng.uniform(0.6, 2), lo[1] + rng.uniform(0.6, 2)))
         may = cell_mask(grid, region, Approximation.OUTER)
         # exact (one letter per cell) or ambiguous on the cells the region cuts
-        must = may if rng.random() < 0.5 else cell_mask(grid, region, Approximation.INNER)
+        exact = deterministic or rng.random() < 0.5
+        must = may if exact else cell_mask(grid, region, Approximation.INNER)
         masks[ap] = (must, may)
     atoms = {ap: (model.cell_predicate(must), model.cell_predicate(may))
              for ap, (must, may) in masks.items()}
@@ -191,12 +203,13 @@ def check_closed_loop(ctrl, state_vars, allowed, succ, winning, buchi_kind):
         assert all(not nx.has_path(loop, t, s) for s, t in bad)
 
 
+@pytest.mark.parametrize("deterministic", [False, True])
 @pytest.mark.parametrize("buchi_kind", [True, False])
-@pytest.mark.parametrize("seed", range(40))
-def test_edge_games_match_explicit_and_state_based(seed, buchi_kind):
-    rng = random.Random(fresh(f"edge games {seed} {buchi_kind}"))
+@pytest.mark.parametrize("seed", range(25))
+def test_edge_games_match_explicit_and_state_based(seed, buchi_kind, deterministic):
+    rng = random.Random(fresh(f"edge games {seed} {buchi_kind} {deterministic}"))
     aut = random_automaton(rng, buchi_kind)
-    ctx, grid, model, masks, atoms = random_model(rng)
+    ctx, grid, model, masks, atoms = random_model(rng, deterministic)
     split = aut.state_based()
     (q,) = ctx.declare_block([("q", split.num_states)])
     prod = ProductAgent.build(model, aut, q, atoms)
@@ -204,6 +217,7 @@ def test_edge_games_match_explicit_and_state_based(seed, buchi_kind):
     edged = prod.edges.product
     # the edge game on the automaton itself, against the explicit solver
     edge_game = Game(ctx, [edged.player()], [model.admissible])
+    assert edge_game.deterministic == deterministic
     solve = edge_buchi if buchi_kind else edge_cobuchi
     ctrl = solve(edge_game, edged.accepting)
     states, allowed, succ = explicit_product(ctx, grid, model, aut, masks)
