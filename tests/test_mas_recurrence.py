@@ -16,8 +16,10 @@ import pytest
 from spec_edits import SPECS, altered
 
 from mas_bdd.io import load_spec
+from mas_bdd.io.results import domain_cells
 from mas_bdd.mas import Method, synthesize
 from mas_bdd.sim import simulate
+from mas_bdd.sim.refined import RefinedController
 from mas_bdd.synthesis import Conjunct, TaskClass, conjuncts_of
 
 HORIZON = 300
@@ -143,4 +145,7 @@ def test_one_agent_without_barrier_needs_no_third_step():
     proposed, monolithic = synthesize(problem), synthesize(problem, Method.MONOLITHIC)
     assert proposed.realizable and monolithic.realizable
     assert proposed.times["global"] == 0.0
-    assert proposed.controller.domain_size() == monolithic.controller.domain_size() > 0
+    # the proposed run plays on the automaton's edges and reports on its split states,
+    # the monolithic one on the state-based translation: the same cells, other q's
+    won = [domain_cells(RefinedController.of(r)) for r in (proposed, monolithic)]
+    assert won[0] == won[1] > 0
