@@ -519,35 +519,6 @@ def test_blockwise_relation_equals_the_dense_one(batch):
         SymbolicModel.build(ctx, grid, inputs, dyn, x, u, chunk=0)
 
 
-@pytest.mark.parametrize("card", [1, 2, 5, 8, 13])
-def test_offset_comparators_are_exact(card):
-    """``x' − x − c ≥ e(x)`` and ``≤ e(x)`` from the two's complement difference and the
-    ripple comparators of the offset construction, for every value of x, x' and a
-    random bound vector e over x, against integer arithmetic."""
-    from mas_bdd.abstraction.model import _difference, _signed_compare
-    from mas_bdd.symbolic.context import bits_needed
-
-    rng = np.random.default_rng(card)
-    ctx = Context()
-    (x,) = ctx.declare_block([("x", card)])
-    post = ctx.post(x)
-    for c in {-(card - 1), -1, 0, 1, card - 1, int(rng.integers(-card + 1, card))}:
-        diff = _difference(ctx, x, post, c)
-        for width in (1, 2 * card - 1):
-            nbits = bits_needed(width)
-            e = rng.integers(0, width, card)
-            diagram = ctx.tabulator([x]).diagram(e)
-            bound = diagram.vector(diagram.leaves.astype(np.int64), nbits)
-            ge = _signed_compare(ctx, diff, bound, True)
-            le = _signed_compare(ctx, diff, bound, False)
-            for i in range(card):
-                for j in range(card):
-                    cell = {x: i, post: j}
-                    want = j - i - c
-                    assert (ctx.restrict(ge, cell) == ctx.true) == (want >= e[i]), (c, i, j)
-                    assert (ctx.restrict(le, cell) == ctx.true) == (want <= e[i]), (c, i, j)
-
-
 @pytest.mark.parametrize("batch", range(3))
 def test_model_knows_whether_it_is_deterministic(batch):
     """The determinism the model reads off its tables (blocks, or shift-invariant parts)

@@ -6,9 +6,11 @@ On a periodic dimension the reach set wraps round instead and never makes an inp
 inadmissible.  With this construction ``Q = {(x, x̂) : x ∈ x̂}`` is a feedback
 refinement relation (Reissig, Weber, Rungger, IEEE TAC 2017, Thm. VIII.4).
 
-The relation is ``adm(x, u) ∧ ∧_d lo_d(x, u) ≤ x'_d ≤ hi_d(x, u)``: the bounds of the
-successor ranges become bit-vectors of BDDs over (u, x), built in bulk from numpy
-arrays, and ripple comparators tie them to ``x'_d``.  Nothing is dense in the cells of
+The relation is ``adm(x, u) ∧ ∧_d lo_d(x, u) ≤ x'_d ≤ hi_d(x, u)``: on a dimension that
+does not wrap, the range as offsets ``x'_d − x_d`` (few values) over a diagram built in
+bulk from numpy arrays, whose product with the difference is enumerated node by node
+(:mod:`mas_bdd.symbolic.offsets`); on a periodic one, the bounds as bit-vectors of BDDs
+over (u, x) and ripple comparators that tie them to ``x'_d``.  Nothing is dense in the cells of
 ``x'``, and the work goes block by block over aligned ranges of inputs and of the first
 state dimension, so memory stays bounded by :data:`CHUNK` (input, cell) pairs whatever
 the grid (by one input on one row of cells, where a row alone is larger).
@@ -26,7 +28,8 @@ from mas_bdd.abstraction.dynamics import Dynamics
 from mas_bdd.abstraction.grid import NOISE, SNAP, Grid
 from mas_bdd.abstraction.labelling import Region
 from mas_bdd.symbolic import BDDNode, Context, IntVar
-from mas_bdd.symbolic.context import Tabulator, bits_needed
+from mas_bdd.symbolic.context import Tabulator
+from mas_bdd.symbolic.offsets import Offsets, offset_relation
 
 CHUNK = 1 << 20
 """(input, cell) codes built at once: bounds the memory of the construction (a few
@@ -414,17 +417,17 @@ def _offset_range(
     arrays over the block ``shape`` at ``start`` of ``vars_``; anything where ``ok``
     fails, and the codes beyond the block are left to the caller).
 
-    One diagram of the offset pairs over (u, x) gives ``ok`` and both offsets as
-    bit-vectors of few bits (the cells move by a few cells), and the difference
-    ``var' − var``, small BDDs over the two variables alone, is compared with them: no
-    vector spells the absolute bounds, whose low bits are complex functions of the cell.
+    One diagram of the offset pairs over (u, x) gives ``ok``, and the relation is built
+    from it by :func:`~mas_bdd.symbolic.offsets.offset_relation` (node by node: no
+    vector spells the absolute bounds, whose low bits are complex functions of the cell,
+    and no comparator combines large operands).
     The diagram leaves out the variables the offsets do not depend on (a dimension
     that moves on its own, as in DC-DC's first mode).
     """
     if not ok.any():
         return ctx.false, ctx.true
     chosen = low[ok]
-    a_min, a_max = int(chosen.min()), int(chosen.max())
+    a_min = int(chosen.min())
     chosen = high[ok]
     b_min, b_max = int(chosen.min()), int(chosen.max())
     width = b_max - b_min + 1
@@ -447,67 +450,9 @@ def _offset_range(
                         [start[a] for a in kept])
     diagram = tab.diagram(key, pad=-1)
     real = diagram.leaves >= 0
-    common = diagram.leaves[real][0]  # the don't-care leaf takes a real one's offsets
-    e_low, e_high = np.divmod(np.where(real, diagram.leaves, common), width)
-    inside = diagram.bdd(real)
-    post = ctx.post(var)
-    above = _signed_compare(ctx, _difference(ctx, var, post, a_min),
-                            diagram.vector(e_low, bits_needed(a_max - a_min + 1)), True)
-    below = _signed_compare(ctx, _difference(ctx, var, post, b_min),
-                            diagram.vector(e_high, bits_needed(width)), False)
-    return inside, above & below
-
-
-def _difference(ctx: Context, pre: IntVar, post: IntVar, c: int) -> list[BDDNode]:
-    """The bits, least significant first, of ``post − pre − c`` in two's complement,
-    ``nbits + 2`` wide (enough for ``|c| < 2**nbits``): ripple adders of
-    ``post + ¬pre + (1 − c)``, whose carries over the interleaved bits stay linear."""
-    m = pre.nbits
-    w = m + 2
-    if not -(1 << m) < c < 1 << m:
-        raise ValueError(f"offset {c} is out of range for {m}-bit variables")
-    bdd, false, true = ctx.bdd, ctx.false, ctx.true
-
-    def xor(f: BDDNode, g: BDDNode) -> BDDNode:
-        return bdd.apply("xor", f, g)
-
-    p = [bdd.var(b) for b in reversed(post.bits)] + [false] * (w - m)
-    q = [~bdd.var(b) for b in reversed(pre.bits)] + [true] * (w - m)
-    total, carry = [], false
-    for s, t in zip(p, q, strict=True):
-        total.append(xor(xor(s, t), carry))
-        carry = (s & t) | (carry & xor(s, t))
-    k = (1 - c) % (1 << w)
-    out, carry = [], false
-    for j, s in enumerate(total):
-        if (k >> j) & 1:
-            out.append(~xor(s, carry))
-            carry = s | carry
-        else:
-            out.append(xor(s, carry))
-            carry = s & carry
-    return out
-
-
-def _signed_compare(
-    ctx: Context, value: list[BDDNode], bound: Sequence[BDDNode], at_least: bool
-) -> BDDNode:
-    """``value ≥ bound`` (``at_least``) or ``value ≤ bound``: ``value`` a two's
-    complement bit-vector (least significant bit first), ``bound`` an unsigned one (most
-    significant first, shorter than ``value``); a ripple comparator from the bottom."""
-    bdd = ctx.bdd
-    extra = len(value) - 1 - len(bound)
-    if extra < 0:
-        raise ValueError("the bound needs fewer bits than the value")
-    ups = [*reversed(bound), *(ctx.false,) * extra]
-    result = ctx.true
-    for v, b in zip(value[:-1], ups, strict=True):
-        if at_least:
-            result = bdd.ite(v, ~b | result, ~b & result)
-        else:
-            result = bdd.ite(v, b & result, b | result)
-    sign = value[-1]
-    return ~sign & result if at_least else sign | result
+    e_low, e_high = np.divmod(diagram.leaves, width)
+    offsets = Offsets(var, ctx.post(var), e_low + a_min, e_high + b_min)
+    return diagram.bdd(real), offset_relation(ctx, diagram, real, [offsets])
 
 
 def _successor_range(
