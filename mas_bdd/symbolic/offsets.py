@@ -14,12 +14,13 @@ the same two children are one node, and only those become BDD nodes (one call ea
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from mas_bdd.symbolic.context import BDDNode, Context, Diagram, IntVar
+from mas_bdd.symbolic.context import BDDNode, Context, Diagram, IntVar, _distinct
 
 _BIG = np.iinfo(np.int64).max // 4  # an offset bound no difference reaches
 
@@ -85,29 +86,24 @@ def offset_relation(ctx: Context, diagram: Diagram, real: np.ndarray,
         up = gain[i + 1][:, None] if rest else 0
         down = loss[i + 1][:, None] if rest else 0
         live = ((kid_diff + up >= low[:, kids]) & (kid_diff - down <= high[:, kids])).all(axis=0)
-        first, inverse = _distinct_states(kids[live], kid_diff[:, live])
+        node, diff, inverse = _distinct_states(kids[live], kid_diff[:, live])
         which = np.full(kids.shape, -1, dtype=np.int64)
         which[live] = inverse
         children.append(which.reshape(2, -1))
-        picked = np.flatnonzero(live)[first]
-        node, diff = kids[picked], kid_diff[:, picked]
-    # at the bottom every live pair is true (its leaf's bounds hold exactly there); ids
-    # end in false, the id of a dropped child (-1)
+    # up: at the bottom every live pair is true (its leaf's bounds hold exactly there);
+    # each level's distinct functions as a list, false last (a dropped child's, -1)
     bdd = ctx.bdd
-    funcs = [ctx.false, ctx.true]
-    ids = np.append(np.ones(len(node), dtype=np.int64), 0)
+    funcs = [ctx.true, ctx.false]
+    fid = np.zeros(len(node), dtype=np.int64)
     for lv, which in zip(reversed(levels), reversed(children), strict=True):
-        lo_id, hi_id = ids[which]
-        new = lo_id != hi_id
-        uniq, inverse = np.unique(lo_id[new] * len(funcs) + hi_id[new], return_inverse=True)
-        ids = np.append(lo_id, 0)
-        ids[:-1][new] = len(funcs) + inverse.reshape(-1)
+        k = len(funcs)
+        fid = np.append(fid, k - 1)
+        uniq, fid = _distinct(fid[which[0]] * k + fid[which[1]], k * k)
         var = bdd.var(lv.name)
-        a, b = np.divmod(uniq, len(funcs))
-        funcs.extend(bdd.ite(var, funcs[h], funcs[g])
-                     for g, h in zip(a.tolist(), b.tolist(), strict=True))
-    return funcs[int(ids[0])]
-
+        funcs = [funcs[a] if a == b else bdd.ite(var, funcs[b], funcs[a])
+                 for a, b in zip(*(w.tolist() for w in np.divmod(uniq, k)), strict=True)]
+        funcs.append(ctx.false)
+    return funcs[int(fid[0])]
 
 def _levels(ctx: Context, diagram: Diagram, offsets: Sequence[Offsets]) -> list[_Level]:
     """The diagram's bits and the pre and post bits of ``offsets``, in level order."""
@@ -128,18 +124,27 @@ def _levels(ctx: Context, diagram: Diagram, offsets: Sequence[Offsets]) -> list[
             for name in names]
 
 
-def _distinct_states(node: np.ndarray, diff: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The first of each distinct (node, differences) pair and the index of every pair
-    among the distinct ones: by one integer key per pair where the key space fits."""
-    bases = [int(row.min(initial=0)) for row in diff]
-    spans = [int(row.max(initial=0)) - b + 1 for row, b in zip(diff, bases, strict=True)]
-    if (int(node.max(initial=0)) + 1) * int(np.prod(spans, dtype=object)) >= 1 << 62:
+def _distinct_states(node: np.ndarray, diff: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The distinct (node, differences) pairs, as a node and a differences array, and
+    the index of every pair among them: by one integer key per pair where the keys fit
+    in 62 bits."""
+    if not node.size:
+        return node, diff, node
+    bases = diff.min(axis=1)
+    spans = (diff.max(axis=1) - bases + 1).tolist()
+    space = (int(node.max()) + 1) * math.prod(spans)
+    if space >= 1 << 62:
         rows = np.concatenate([node[:, None], diff.T], axis=1)
-        _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
-        return first, inverse.reshape(-1)
+        uniq, inverse = np.unique(rows, axis=0, return_inverse=True)
+        return uniq[:, 0], uniq[:, 1:].T, inverse.reshape(-1)
     key = node.copy()
     for row, base, span in zip(diff, bases, spans, strict=True):
         key *= span
         key += row - base
-    _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
-    return first, inverse.reshape(-1)
+    uniq, inverse = _distinct(key, space)
+    out = np.empty((len(spans), len(uniq)), dtype=np.int64)
+    for j in range(len(spans) - 1, -1, -1):
+        uniq, out[j] = np.divmod(uniq, spans[j])
+        out[j] += bases[j]
+    return uniq, out, inverse
