@@ -281,25 +281,29 @@ def _block_relation(
     tab = ctx.tabulator([u, *x], shape, start)
     admissible = tab.cube
     parts = []
+    wide = ctx.false
     for d, var in enumerate(x):
         lo, hi = (a[:, :, d].reshape(shape) for a in (table.lo, table.hi))
         if grid.wraps[d]:
             lo, hi = (np.clip(a, 0, var.card - 1) for a in (lo, hi))
-            parts.append(_successor_range(ctx, tab, ctx.post(var), lo, hi, True))
+            part, more = _successor_range(ctx, tab, ctx.post(var), lo, hi, True)
+            parts.append(part)
+            wide |= more
             continue
         index = (np.arange(shape[1 + d]) + start[1 + d]).reshape(
             (1,) * (1 + d) + (-1,) + (1,) * (grid.dim - 1 - d))
         ok = (lo >= 0) & (hi < var.card)
-        inside, part = _offset_range(ctx, [u, *x], shape, start, var, lo - index,
-                                     hi - index, ok)
+        inside, part, more = _offset_range(ctx, [u, *x], shape, start, var, lo - index,
+                                           hi - index, ok)
         admissible &= inside
         parts.append(part)
+        wide |= more
     if grid.wraps.all():  # nothing ruled out the codes outside the block
         admissible = tab.table(table.admissible.reshape(shape))
     else:  # a diagram over fewer variables is true beyond the block on the others
         for v, n, s in zip([u, *x], shape, start, strict=True):
             admissible &= ctx.tabulator([v], (n,), (s,)).table(np.ones(n, dtype=bool))
-    single = bool(((table.lo == table.hi).all(axis=-1) | ~table.admissible).all())
+    single = (admissible & wide) == ctx.false  # no admissible pair with two cells on a dimension
     return _conjoin([admissible, *parts]), admissible, single
 
 
@@ -337,9 +341,10 @@ def _shift_invariant_relation(
         low, high, ok = _on_grid(grid, d, low, high)
         tab = ctx.tabulator(over)
         admissible.append(tab.table(ok))
-        wide |= tab.table(ok & (low != high))
         low, high = (np.clip(a, 0, var.card - 1) for a in (low, high))
-        parts[d] = _successor_range(ctx, tab, ctx.post(var), low, high, bool(grid.wraps[d]))
+        parts[d], more = _successor_range(ctx, tab, ctx.post(var), low, high,
+                                          bool(grid.wraps[d]))
+        wide |= more
     adm = _conjoin(admissible)
     order = [*rest, *reversed(invariant)]
     schedule = (*((parts[d], (x[d],)) for d in order), (adm, ()))
@@ -412,20 +417,21 @@ def _conjoin(fs: list[BDDNode]) -> BDDNode:
 def _offset_range(
     ctx: Context, vars_: Sequence[IntVar], shape: Sequence[int], start: Sequence[int],
     var: IntVar, low: np.ndarray, high: np.ndarray, ok: np.ndarray,
-) -> tuple[BDDNode, BDDNode]:
-    """Where ``ok`` holds, and ``var' − var`` in ``low .. high`` there (offsets in cells,
-    arrays over the block ``shape`` at ``start`` of ``vars_``; anything where ``ok``
-    fails, and the codes beyond the block are left to the caller).
+) -> tuple[BDDNode, BDDNode, BDDNode]:
+    """Where ``ok`` holds; where it holds and ``var' − var`` lies in ``low .. high``;
+    and where it holds and ``low < high`` (offsets in cells, arrays over the block
+    ``shape`` at ``start`` of ``vars_``; the codes beyond the block are left to the
+    caller).
 
-    One diagram of the offset pairs over (u, x) gives ``ok``, and the relation is built
-    from it by :func:`~mas_bdd.symbolic.offsets.offset_relation` (node by node: no
-    vector spells the absolute bounds, whose low bits are complex functions of the cell,
-    and no comparator combines large operands).
-    The diagram leaves out the variables the offsets do not depend on (a dimension
-    that moves on its own, as in DC-DC's first mode).
+    One diagram of the offset pairs over (u, x) gives all three: the relation by
+    :func:`~mas_bdd.symbolic.offsets.offset_relation`, node by node (no vector spells
+    the absolute bounds, whose low bits are complex functions of the cell, and no
+    comparator combines large operands).  The diagram leaves out the variables the
+    offsets do not depend on (a dimension that moves on its own, as in DC-DC's first
+    mode).
     """
     if not ok.any():
-        return ctx.false, ctx.true
+        return ctx.false, ctx.false, ctx.false
     chosen = low[ok]
     a_min = int(chosen.min())
     chosen = high[ok]
@@ -452,24 +458,26 @@ def _offset_range(
     real = diagram.leaves >= 0
     e_low, e_high = np.divmod(diagram.leaves, width)
     offsets = Offsets(var, ctx.post(var), e_low + a_min, e_high + b_min)
-    return diagram.bdd(real), offset_relation(ctx, diagram, real, [offsets])
+    return (diagram.bdd(real), offset_relation(ctx, diagram, real, [offsets]),
+            diagram.bdd(real & (e_low + a_min != e_high + b_min)))
 
 
 def _successor_range(
     ctx: Context, tab: Tabulator, post: IntVar, lo: np.ndarray, hi: np.ndarray, wraps: bool
-) -> BDDNode:
-    """``post`` in the cells ``lo .. hi`` (wrapping round where ``lo > hi`` if ``wraps``):
-    one diagram of the pairs (lo, hi) over (u, x) gives both bounds as bit-vectors, and
-    comparators tie them to ``post``."""
+) -> tuple[BDDNode, BDDNode]:
+    """``post`` in the cells ``lo .. hi`` (wrapping round where ``lo > hi`` if ``wraps``),
+    and where the range has more than one cell: one diagram of the pairs (lo, hi) over
+    (u, x) gives both bounds as bit-vectors, and comparators tie them to ``post``."""
     n = post.card
     diagram = tab.diagram((lo * n + hi).astype(np.int32 if n * n < 1 << 31 else np.int64))
     low, high = np.divmod(diagram.leaves, n)
     above = ctx.at_least(post, diagram.vector(low, post.nbits))
     below = ctx.at_most(post, diagram.vector(high, post.nbits))
+    wide = diagram.bdd(low != high)
     if not wraps:
-        return above & below
+        return above & below, wide
     around = diagram.bdd(low > high)
-    return ctx.bdd.ite(around, (above | below) & ctx.valid([post]), above & below)
+    return ctx.bdd.ite(around, (above | below) & ctx.valid([post]), above & below), wide
 
 
 def declare_agent(

@@ -436,15 +436,21 @@ class Tabulator:
         if self._pad:
             values = (np.pad(values, self._pad, mode="edge") if pad is None else
                       np.pad(values, self._pad, constant_values=pad))
-        flat = np.transpose(values.reshape((2,) * len(self._names)), self._perm).reshape(-1)
-        low, high = int(flat.min()), int(flat.max())
+        low, high = int(values.min()), int(values.max())
         narrow = np.int32 if low >= -(1 << 30) and high < 1 << 30 else np.int64
-        leaves, ids = _distinct(flat.astype(narrow) - narrow(low), high - low + 1)
+        leaves, ids = _distinct(values.astype(narrow) - narrow(low), high - low + 1)
+        # one axis per free bit, most significant first per variable; each level pairs the
+        # two halves along its bit's axis (no transpose into level order)
+        ids = ids.reshape((2,) * len(self._names))
+        axes = list(range(len(self._names)))
         levels = []
         k = len(leaves)
-        for _ in self._names:
-            pairs = ids.reshape(-1, 2)
-            uniq, ids = _distinct(_pair_keys(pairs[:, 0], pairs[:, 1], k), k * k)
+        for bit in reversed(self._perm.tolist()):
+            at = (slice(None),) * axes.index(bit)
+            axes.remove(bit)
+            half = ids[(*at, 0)]
+            uniq, ids = _distinct(_pair_keys(half, ids[(*at, 1)], k), k * k)
+            ids = ids.reshape(half.shape)
             levels.append(np.divmod(uniq, k))
             k = len(uniq)
         return Diagram(self.ctx, self._names, leaves + low, levels)
