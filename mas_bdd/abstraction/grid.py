@@ -17,9 +17,14 @@ PERIOD_TOL = 1e-6  # cells: how far a period may lie from its cells' span
 
 
 def snap(cells: np.ndarray, tol: float = SNAP) -> np.ndarray:
-    """Round positions measured in cells to the nearest edge when within ``tol``."""
-    nearest = np.round(cells)
-    return np.where(np.abs(cells - nearest) < tol, nearest, cells)
+    """Round positions measured in cells to the nearest edge when within ``tol`` (a
+    fresh array; two passes of temporaries, as these arrays hold every reach box)."""
+    cells = np.asarray(cells, dtype=float)
+    nearest = np.round(cells, out=np.empty_like(cells))
+    gap = np.subtract(cells, nearest, out=np.empty_like(cells))
+    np.abs(gap, out=gap)
+    np.copyto(nearest, cells, where=~(gap < tol))
+    return nearest
 
 
 def wrapped_gap(diff: np.ndarray, period: float | None) -> np.ndarray:
@@ -143,7 +148,9 @@ class Grid:
 
     def to_cells(self, points: np.ndarray) -> np.ndarray:
         """Positions measured in cells from the first edge (not wrapped)."""
-        return (np.asarray(points, dtype=float) - self.edge) / np.asarray(self.eta)
+        cells = np.subtract(points, self.edge, dtype=float)
+        cells /= np.asarray(self.eta)
+        return cells
 
     def cell_of(self, points: np.ndarray) -> np.ndarray:
         """Integer cell index of each point (last axis = dimension); -1 where outside.

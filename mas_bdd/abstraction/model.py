@@ -25,7 +25,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from mas_bdd.abstraction.dynamics import Dynamics
-from mas_bdd.abstraction.grid import NOISE, SNAP, Grid
+from mas_bdd.abstraction.grid import SNAP, Grid, quantise
 from mas_bdd.abstraction.labelling import Region
 from mas_bdd.symbolic import BDDNode, Context, IntVar
 from mas_bdd.symbolic.context import Tabulator
@@ -81,9 +81,9 @@ def _reach_ranges(
     boxes = dynamics.reach_boxes(centres - SNAP * eta, eta, inputs)
     if not (np.isfinite(boxes.lo).all() and np.isfinite(boxes.hi).all()):
         raise ValueError("the dynamics produced a non-finite reach set (NaN or infinity)")
-    lo = _quantised_cells(grid, boxes.lo)
+    lo = quantise(grid.to_cells(boxes.lo))
     np.floor(lo, out=lo)
-    hi = _quantised_cells(grid, boxes.hi)
+    hi = quantise(grid.to_cells(boxes.hi))
     hi_closed = np.broadcast_to(boxes.hi_closed, hi.shape)
     if hi_closed.all():
         np.floor(hi, out=hi)
@@ -94,19 +94,6 @@ def _reach_ranges(
         hi = np.where(hi_closed, np.floor(hi), np.ceil(hi) - 1)
     np.maximum(hi, lo, out=hi)  # a degenerate open interval still contains its cell
     return lo, hi
-
-
-def _quantised_cells(grid: Grid, points: np.ndarray) -> np.ndarray:
-    """``quantise(grid.to_cells(points))`` in a fresh array with the same float
-    operations in the same order, in place where the formula allocates."""
-    cells = np.subtract(points, grid.edge, dtype=float)
-    cells /= np.asarray(grid.eta)
-    cells += SNAP
-    nearest = np.round(cells)
-    gap = np.subtract(cells, nearest)
-    np.abs(gap, out=gap)
-    np.copyto(cells, nearest, where=gap < NOISE)
-    return cells
 
 
 def _on_grid(
