@@ -86,8 +86,8 @@ def _affine_map(e: np.ndarray, x: np.ndarray) -> np.ndarray:
     for i in range(n):
         acc = e[..., i, 0] * x[..., 0]
         if n == 2:
-            acc = acc + e[..., i, 1] * x[..., 1]
-        out[..., i] = acc + e[..., i, n]
+            acc += e[..., i, 1] * x[..., 1]
+        np.add(acc, e[..., i, n], out=out[..., i])
     return out
 
 
@@ -193,15 +193,17 @@ class Continuous:
                 f"(inputs, {self.input_dim}); got {centres.shape}, {eta.shape}, {inputs.shape}"
             )
         radius = self.radius(eta, inputs)[:, None, :]
-        lo = np.empty((len(inputs), len(centres), n))
-        chunk = max(1, CHUNK_POINTS // max(1, len(inputs)))
         if self.affine is not None:  # no RK4 stages to hold: one pass, one expm
-            chunk = max(1, len(centres))
-        for start in range(0, len(centres), chunk):
-            part = centres[None, start : start + chunk]
-            lo[:, start : start + chunk] = self._flow(part, inputs[:, None, :])
-        hi = lo + radius
-        lo -= radius
+            mid = self._flow(centres[None], inputs[:, None, :])
+            lo, hi = mid - radius, mid + radius
+        else:
+            lo = np.empty((len(inputs), len(centres), n))
+            chunk = max(1, CHUNK_POINTS // max(1, len(inputs)))
+            for start in range(0, len(centres), chunk):
+                part = centres[None, start : start + chunk]
+                lo[:, start : start + chunk] = self._flow(part, inputs[:, None, :])
+            hi = lo + radius
+            lo -= radius
         # a dimension whose row of L(u) is zero off the diagonal, without disturbance,
         # follows a 1-D flow ẋ_d = g(x_d): order-preserving, so the image of the half-open
         # interval [a, b) is [φ(a), φ(b)) and the box's upper bound is not attained
@@ -327,6 +329,8 @@ class Continuous:
     def _checked(self, x: np.ndarray, u: np.ndarray, shape: tuple[int, ...],
                  out: np.ndarray) -> np.ndarray:
         """``out`` when every state is finite; else an error naming where it failed."""
+        if np.isfinite(out).all():  # one pass; the reduction over the last axis is slow
+            return out
         bad = ~np.isfinite(out).all(axis=-1)
         if bad.any():
             where = tuple(int(i) for i in np.argwhere(bad)[0])
