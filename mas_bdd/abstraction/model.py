@@ -36,6 +36,12 @@ CHUNK = 1 << 20
 hundred bytes per pair for the reach sets) while keeping numpy's arrays long."""
 
 
+PASS = 1 << 16
+"""(input, cell) pairs whose reach boxes are computed and quantised at once: the
+temporaries of a pass stay in the processor's cache (DC-DC's block of 641,601 cells
+at once took about 15 % longer on a busy machine)."""
+
+
 @dataclass(frozen=True)
 class SuccessorTable:
     """Per (input, cell): the index range of successor cells per dimension and admissibility.
@@ -56,17 +62,22 @@ def successor_table(
     centres: np.ndarray | None = None,
 ) -> SuccessorTable:
     """Successor cell ranges of every pair of an input and a cell of ``cells`` (a range of
-    flat cell indices, all by default), computed at once with numpy; ``centres``: those
-    cells' centres if already known."""
+    flat cell indices, all by default), computed with numpy :data:`PASS` pairs at a
+    time; ``centres``: those cells' centres if already known."""
     if centres is None:
         centres = grid.centres_of(cells)
-    lo, hi = _reach_ranges(grid, inputs, dynamics, centres)
-    out_lo = np.empty(lo.shape, dtype=np.int64)
-    out_hi = np.empty(lo.shape, dtype=np.int64)
-    admissible = np.ones(lo.shape[:-1], dtype=bool)
-    for d in range(grid.dim):
-        out_lo[..., d], out_hi[..., d], ok = _on_grid(grid, d, lo[..., d], hi[..., d])
-        admissible &= ok
+    shape = (len(inputs), len(centres), grid.dim)
+    out_lo = np.empty(shape, dtype=np.int64)
+    out_hi = np.empty(shape, dtype=np.int64)
+    admissible = np.ones(shape[:-1], dtype=bool)
+    step = max(1, PASS // max(1, len(inputs)))
+    for s in range(0, len(centres), step):
+        part = slice(s, s + step)
+        lo, hi = _reach_ranges(grid, inputs, dynamics, centres[part])
+        for d in range(grid.dim):
+            out_lo[:, part, d], out_hi[:, part, d], ok = _on_grid(grid, d, lo[..., d],
+                                                                  hi[..., d])
+            admissible[:, part] &= ok
     return SuccessorTable(lo=out_lo, hi=out_hi, admissible=admissible)
 
 
