@@ -433,12 +433,21 @@ class Tabulator:
             raise ValueError(f"truth table has shape {values.shape}, expected {self.shape}")
         if not (np.issubdtype(values.dtype, np.integer) or values.dtype == bool):
             raise ValueError(f"a diagram needs integer values, got {values.dtype}")
-        if self._pad:
-            values = (np.pad(values, self._pad, mode="edge") if pad is None else
-                      np.pad(values, self._pad, constant_values=pad))
         low, high = int(values.min()), int(values.max())
+        if pad is not None:  # as np.pad takes it: in the array's type
+            pad = int(np.asarray(pad).astype(values.dtype))
+            low, high = min(low, pad), max(high, pad)
         narrow = np.int32 if low >= -(1 << 30) and high < 1 << 30 else np.int64
-        leaves, ids = _distinct(values.astype(narrow) - narrow(low), high - low + 1)
+        if pad is None:  # values less low, in the narrow type, on the whole aligned run
+            codes = np.pad(values, self._pad, mode="edge").astype(narrow)
+            codes -= narrow(low)
+        else:
+            codes = np.full([a + n + b for (a, b), n in zip(self._pad, self.shape, strict=True)],
+                            pad - low, dtype=narrow)
+            inner = tuple(slice(a, a + n) for (a, _), n in zip(self._pad, self.shape,
+                                                               strict=True))
+            np.subtract(values, low, out=codes[inner], casting="unsafe")
+        leaves, ids = _distinct(codes, high - low + 1)
         # one axis per free bit, most significant first per variable; each level pairs the
         # two halves along its bit's axis (no transpose into level order)
         ids = ids.reshape((2,) * len(self._names))
