@@ -444,9 +444,8 @@ class Tabulator:
         else:
             codes = np.full([a + n + b for (a, b), n in zip(self._pad, self.shape, strict=True)],
                             pad - low, dtype=narrow)
-            inner = tuple(slice(a, a + n) for (a, _), n in zip(self._pad, self.shape,
-                                                               strict=True))
-            np.subtract(values, low, out=codes[inner], casting="unsafe")
+            inner = [slice(a, a + n) for (a, _), n in zip(self._pad, self.shape, strict=True)]
+            np.subtract(values, low, out=codes[(..., *inner)], casting="unsafe")  # a view
         leaves, ids = _distinct(codes, high - low + 1)
         # one axis per free bit, most significant first per variable; each level pairs the
         # two halves along its bit's axis (no transpose into level order)
