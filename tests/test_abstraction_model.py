@@ -18,6 +18,7 @@ import pytest
 from mas_bdd.abstraction import (
     Affine,
     Approximation,
+    Continuous,
     Grid,
     LabellingError,
     Region,
@@ -517,6 +518,53 @@ def test_blockwise_relation_equals_the_dense_one(batch):
             assert model.admissible == ctx.exist(dense, model.x_post)
     with pytest.raises(ValueError):
         SymbolicModel.build(ctx, grid, inputs, dyn, x, u, chunk=0)
+
+
+def random_nonlinear_case(rng: np.random.Generator):
+    """A random nonlinear field ``ẋ = s · tanh(W x + V u) − a x`` (no declared
+    invariance, so the relation is built block by block) on a random small grid, some
+    dimensions periodic; its growth bound ``s |W| − a I`` (soundness is not what is
+    compared here)."""
+    dim = int(rng.integers(1, 4))
+    m = int(rng.integers(1, 3))
+    W, V = rng.uniform(-1, 1, (dim, dim)), rng.uniform(-1, 1, (dim, m))
+    scale, a = rng.uniform(0.2, 1, dim), rng.uniform(0, 0.8, dim)
+
+    def f(x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        return scale * np.tanh(x @ W.T + u @ V.T) - a * x
+
+    def growth(u: np.ndarray) -> np.ndarray:
+        bound = scale[:, None] * np.abs(W) - np.diag(a)
+        return np.broadcast_to(bound, (*u.shape[:-1], dim, dim))
+
+    shape = rng.integers(3, 10 if dim < 3 else 6, dim)
+    eta = rng.uniform(0.15, 0.5, dim)
+    lower = -((shape - 1) * eta) / 2
+    grid = random_periodic(rng, Grid(tuple(lower), tuple(lower + (shape - 1) * eta), tuple(eta)))
+    inputs = rng.uniform(-1, 1, (int(rng.integers(1, 5)), m))
+    return grid, Continuous(f, growth, float(rng.uniform(0.1, 0.5)), dim, m, substeps=2), inputs
+
+
+@pytest.mark.parametrize("batch", range(4))
+def test_blockwise_relation_of_nonlinear_models_equals_the_dense_one(batch):
+    """Same BDD as the dense per-cell construction on random nonlinear fields, and on the
+    vehicle (periodic heading) with its invariance not declared, for several chunks."""
+    rng = np.random.default_rng(800 + batch)
+    for case in range(8):
+        if case == 0:
+            grid = Grid((0.0, 0.0, -np.pi + np.pi / 8), (1.2, 0.9, np.pi - np.pi / 8),
+                        (0.3, 0.3, np.pi / 4), periodic=(None, None, 2 * np.pi))
+            dyn = dataclasses.replace(vehicle(), invariant=())
+            inputs = np.array([(a, b) for a in (-1.0, 0.6) for b in (-0.7, 0.0, 0.5)])
+        else:
+            grid, dyn, inputs = random_nonlinear_case(rng)
+        ctx = Context()
+        x, u = declare(ctx, grid, len(inputs), inputs_first=bool(rng.random() < 0.5))
+        dense = dense_transitions(ctx, grid, inputs, dyn, x, u)
+        for chunk in (1, int(rng.integers(2, 100)), 1 << 20):
+            model = SymbolicModel.build(ctx, grid, inputs, dyn, x, u, chunk=chunk)
+            assert model.transitions == dense, (case, chunk)
+            assert model.admissible == ctx.exist(dense, model.x_post)
 
 
 @pytest.mark.parametrize("batch", range(3))
