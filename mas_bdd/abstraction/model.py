@@ -230,11 +230,14 @@ class SymbolicModel:
 def blocks(
     ctx: Context, grid: Grid, x: Sequence[IntVar], u: IntVar, chunk: int,
 ) -> Iterator[tuple[slice, slice]]:
-    """Blocks of one input each and of aligned first-dimension cells ("rows") whose
-    padded cell code space stays within ``chunk`` where it can (one row at least).
+    """Blocks of aligned inputs and of aligned first-dimension cells ("rows") whose
+    padded code space stays within ``chunk`` where it can (one input on one row at
+    least): several inputs only where all rows fit beside them.
 
-    The blocks fix ``u`` and the top bits of ``x[0]``: blocks that differ high in the
-    order share no nodes, so joining their relations is cheap.
+    The blocks fix the top bits of ``u`` and ``x[0]``: blocks that differ high in the
+    order share no nodes, so joining their relations is cheap.  Fewer, larger blocks
+    pay the fixed cost of a block (its diagrams) fewer times: on the 17 × 17 × 13
+    vehicle with 49 inputs one block took 0.3 s, one block per input 2.6 s.
     """
     if chunk < 1:
         raise ValueError(f"chunk must be positive, got {chunk}")
@@ -244,7 +247,10 @@ def blocks(
         free -= 1
         space >>= 1
     r_step = 1 << free
-    ks = [slice(k, k + 1) for k in range(u.card)]
+    k_step = 1  # inputs per block: as many aligned ones as fit beside whole rows
+    while k_step < u.card and space * k_step * 2 <= chunk:
+        k_step *= 2
+    ks = [slice(k, min(k + k_step, u.card)) for k in range(0, u.card, k_step)]
     rows = [slice(r, min(r + r_step, grid.shape[0])) for r in range(0, grid.shape[0], r_step)]
     level = ctx.bdd.level_of_var
     if level(u.bits[0]) < level(x[0].bits[0]):
