@@ -6,14 +6,15 @@ On a periodic dimension the reach set wraps round instead and never makes an inp
 inadmissible.  With this construction ``Q = {(x, x̂) : x ∈ x̂}`` is a feedback
 refinement relation (Reissig, Weber, Rungger, IEEE TAC 2017, Thm. VIII.4).
 
-The relation is ``adm(x, u) ∧ ∧_d lo_d(x, u) ≤ x'_d ≤ hi_d(x, u)``: on a dimension that
-does not wrap, the range as offsets ``x'_d − x_d`` (few values) over a diagram built in
-bulk from numpy arrays, whose product with the difference is enumerated node by node
-(:mod:`mas_bdd.symbolic.offsets`); on a periodic one, the bounds as bit-vectors of BDDs
-over (u, x) and ripple comparators that tie them to ``x'_d``.  Nothing is dense in the cells of
-``x'``, and the work goes block by block over aligned ranges of inputs and of the first
-state dimension, so memory stays bounded by :data:`CHUNK` (input, cell) pairs whatever
-the grid (by one input on one row of cells, where a row alone is larger).
+The relation is ``adm(x, u) ∧ ∧_d lo_d(x, u) ≤ x'_d ≤ hi_d(x, u)``.  On a dimension
+that does not wrap, the range is taken as offsets ``x'_d − x_d`` (few values) over a
+diagram built in bulk from numpy arrays, and its BDD is enumerated node by node from
+that diagram (:mod:`mas_bdd.symbolic.offsets`); on a periodic one, the bounds become
+bit-vectors of BDDs over (u, x) and ripple comparators tie them to ``x'_d``.  Nothing
+is dense in the cells of ``x'``, and the work goes block by block over aligned ranges
+of inputs and of the first state dimension, so memory stays bounded by :data:`CHUNK`
+(input, cell) pairs whatever the grid (by one input on one row of cells, where a row
+alone is larger).
 """
 
 from __future__ import annotations

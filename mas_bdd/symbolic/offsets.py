@@ -105,6 +105,7 @@ def offset_relation(ctx: Context, diagram: Diagram, real: np.ndarray,
         funcs.append(ctx.false)
     return funcs[int(fid[0])]
 
+
 def _levels(ctx: Context, diagram: Diagram, offsets: Sequence[Offsets]) -> list[_Level]:
     """The diagram's bits and the pre and post bits of ``offsets``, in level order."""
     m = len(offsets)
