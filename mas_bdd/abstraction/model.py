@@ -6,12 +6,15 @@ On a periodic dimension the reach set wraps round instead and never makes an inp
 inadmissible.  With this construction ``Q = {(x, x̂) : x ∈ x̂}`` is a feedback
 refinement relation (Reissig, Weber, Rungger, IEEE TAC 2017, Thm. VIII.4).
 
-The relation is ``adm(x, u) ∧ ∧_d lo_d(x, u) ≤ x'_d ≤ hi_d(x, u)``: the bounds of the
-successor ranges become bit-vectors of BDDs over (u, x), built in bulk from numpy
-arrays, and ripple comparators tie them to ``x'_d``.  Nothing is dense in the cells of
-``x'``, and the work goes block by block over aligned ranges of inputs and of the first
-state dimension, so memory stays bounded by :data:`CHUNK` (input, cell) pairs whatever
-the grid (by one input on one row of cells, where a row alone is larger).
+The relation is ``adm(x, u) ∧ ∧_d lo_d(x, u) ≤ x'_d ≤ hi_d(x, u)``.  On a dimension
+that does not wrap, the range is taken as offsets ``x'_d − x_d`` (few values) over a
+diagram built in bulk from numpy arrays, and its BDD is enumerated node by node from
+that diagram (:mod:`mas_bdd.symbolic.offsets`); on a periodic one, the bounds become
+bit-vectors of BDDs over (u, x) and ripple comparators tie them to ``x'_d``.  Nothing
+is dense in the cells of ``x'``, and the work goes block by block over aligned ranges
+of inputs and of the first state dimension, so memory stays bounded by :data:`CHUNK`
+(input, cell) pairs whatever the grid (by one input on one row of cells, where a row
+alone is larger).
 """
 
 from __future__ import annotations
@@ -23,14 +26,21 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from mas_bdd.abstraction.dynamics import Dynamics
-from mas_bdd.abstraction.grid import NOISE, SNAP, Grid
+from mas_bdd.abstraction.grid import SNAP, Grid, quantise
 from mas_bdd.abstraction.labelling import Region
 from mas_bdd.symbolic import BDDNode, Context, IntVar
-from mas_bdd.symbolic.context import Tabulator, bits_needed
+from mas_bdd.symbolic.context import Tabulator
+from mas_bdd.symbolic.offsets import Offsets, offset_relation
 
 CHUNK = 1 << 20
 """(input, cell) codes built at once: bounds the memory of the construction (a few
 hundred bytes per pair for the reach sets) while keeping numpy's arrays long."""
+
+
+PASS = 1 << 16
+"""(input, cell) pairs whose reach boxes are computed and quantised at once: the
+temporaries of a pass stay in the processor's cache (DC-DC's block of 641,601 cells
+at once took about 15 % longer on a busy machine)."""
 
 
 @dataclass(frozen=True)
@@ -53,17 +63,22 @@ def successor_table(
     centres: np.ndarray | None = None,
 ) -> SuccessorTable:
     """Successor cell ranges of every pair of an input and a cell of ``cells`` (a range of
-    flat cell indices, all by default), computed at once with numpy; ``centres``: those
-    cells' centres if already known."""
+    flat cell indices, all by default), computed with numpy :data:`PASS` pairs at a
+    time; ``centres``: those cells' centres if already known."""
     if centres is None:
         centres = grid.centres_of(cells)
-    lo, hi = _reach_ranges(grid, inputs, dynamics, centres)
-    out_lo = np.empty(lo.shape, dtype=np.int64)
-    out_hi = np.empty(lo.shape, dtype=np.int64)
-    admissible = np.ones(lo.shape[:-1], dtype=bool)
-    for d in range(grid.dim):
-        out_lo[..., d], out_hi[..., d], ok = _on_grid(grid, d, lo[..., d], hi[..., d])
-        admissible &= ok
+    shape = (len(inputs), len(centres), grid.dim)
+    out_lo = np.empty(shape, dtype=np.int64)
+    out_hi = np.empty(shape, dtype=np.int64)
+    admissible = np.ones(shape[:-1], dtype=bool)
+    step = max(1, PASS // max(1, len(inputs)))
+    for s in range(0, len(centres), step):
+        part = slice(s, s + step)
+        lo, hi = _reach_ranges(grid, inputs, dynamics, centres[part])
+        for d in range(grid.dim):
+            out_lo[:, part, d], out_hi[:, part, d], ok = _on_grid(grid, d, lo[..., d],
+                                                                  hi[..., d])
+            admissible[:, part] &= ok
     return SuccessorTable(lo=out_lo, hi=out_hi, admissible=admissible)
 
 
@@ -78,9 +93,9 @@ def _reach_ranges(
     boxes = dynamics.reach_boxes(centres - SNAP * eta, eta, inputs)
     if not (np.isfinite(boxes.lo).all() and np.isfinite(boxes.hi).all()):
         raise ValueError("the dynamics produced a non-finite reach set (NaN or infinity)")
-    lo = _quantised_cells(grid, boxes.lo)
+    lo = quantise(grid.to_cells(boxes.lo))
     np.floor(lo, out=lo)
-    hi = _quantised_cells(grid, boxes.hi)
+    hi = quantise(grid.to_cells(boxes.hi))
     hi_closed = np.broadcast_to(boxes.hi_closed, hi.shape)
     if hi_closed.all():
         np.floor(hi, out=hi)
@@ -91,19 +106,6 @@ def _reach_ranges(
         hi = np.where(hi_closed, np.floor(hi), np.ceil(hi) - 1)
     np.maximum(hi, lo, out=hi)  # a degenerate open interval still contains its cell
     return lo, hi
-
-
-def _quantised_cells(grid: Grid, points: np.ndarray) -> np.ndarray:
-    """``quantise(grid.to_cells(points))`` in a fresh array with the same float
-    operations in the same order, in place where the formula allocates."""
-    cells = np.subtract(points, grid.edge, dtype=float)
-    cells /= np.asarray(grid.eta)
-    cells += SNAP
-    nearest = np.round(cells)
-    gap = np.subtract(cells, nearest)
-    np.abs(gap, out=gap)
-    np.copyto(cells, nearest, where=gap < NOISE)
-    return cells
 
 
 def _on_grid(
@@ -229,11 +231,14 @@ class SymbolicModel:
 def blocks(
     ctx: Context, grid: Grid, x: Sequence[IntVar], u: IntVar, chunk: int,
 ) -> Iterator[tuple[slice, slice]]:
-    """Blocks of one input each and of aligned first-dimension cells ("rows") whose
-    padded cell code space stays within ``chunk`` where it can (one row at least).
+    """Blocks of aligned inputs and of aligned first-dimension cells ("rows") whose
+    padded code space stays within ``chunk`` where it can (one input on one row at
+    least): several inputs only where all rows fit beside them.
 
-    The blocks fix ``u`` and the top bits of ``x[0]``: blocks that differ high in the
-    order share no nodes, so joining their relations is cheap.
+    The blocks fix the top bits of ``u`` and ``x[0]``: blocks that differ high in the
+    order share no nodes, so joining their relations is cheap.  Fewer, larger blocks
+    pay the fixed cost of a block (its diagrams) fewer times: on the 17 × 17 × 13
+    vehicle with 49 inputs one block took 0.3 s, one block per input 2.6 s.
     """
     if chunk < 1:
         raise ValueError(f"chunk must be positive, got {chunk}")
@@ -243,7 +248,10 @@ def blocks(
         free -= 1
         space >>= 1
     r_step = 1 << free
-    ks = [slice(k, k + 1) for k in range(u.card)]
+    k_step = 1  # inputs per block: as many aligned ones as fit beside whole rows
+    while k_step < u.card and space * k_step * 2 <= chunk:
+        k_step *= 2
+    ks = [slice(k, min(k + k_step, u.card)) for k in range(0, u.card, k_step)]
     rows = [slice(r, min(r + r_step, grid.shape[0])) for r in range(0, grid.shape[0], r_step)]
     level = ctx.bdd.level_of_var
     if level(u.bits[0]) < level(x[0].bits[0]):
@@ -278,25 +286,29 @@ def _block_relation(
     tab = ctx.tabulator([u, *x], shape, start)
     admissible = tab.cube
     parts = []
+    wide = ctx.false
     for d, var in enumerate(x):
         lo, hi = (a[:, :, d].reshape(shape) for a in (table.lo, table.hi))
         if grid.wraps[d]:
             lo, hi = (np.clip(a, 0, var.card - 1) for a in (lo, hi))
-            parts.append(_successor_range(ctx, tab, ctx.post(var), lo, hi, True))
+            part, more = _successor_range(ctx, tab, ctx.post(var), lo, hi, True)
+            parts.append(part)
+            wide |= more
             continue
         index = (np.arange(shape[1 + d]) + start[1 + d]).reshape(
             (1,) * (1 + d) + (-1,) + (1,) * (grid.dim - 1 - d))
         ok = (lo >= 0) & (hi < var.card)
-        inside, part = _offset_range(ctx, [u, *x], shape, start, var, lo - index,
-                                     hi - index, ok)
+        inside, part, more = _offset_range(ctx, [u, *x], shape, start, var, lo - index,
+                                           hi - index, ok)
         admissible &= inside
         parts.append(part)
+        wide |= more
     if grid.wraps.all():  # nothing ruled out the codes outside the block
         admissible = tab.table(table.admissible.reshape(shape))
     else:  # a diagram over fewer variables is true beyond the block on the others
         for v, n, s in zip([u, *x], shape, start, strict=True):
             admissible &= ctx.tabulator([v], (n,), (s,)).table(np.ones(n, dtype=bool))
-    single = bool(((table.lo == table.hi).all(axis=-1) | ~table.admissible).all())
+    single = (admissible & wide) == ctx.false  # no admissible pair with two cells on a dimension
     return _conjoin([admissible, *parts]), admissible, single
 
 
@@ -334,9 +346,10 @@ def _shift_invariant_relation(
         low, high, ok = _on_grid(grid, d, low, high)
         tab = ctx.tabulator(over)
         admissible.append(tab.table(ok))
-        wide |= tab.table(ok & (low != high))
         low, high = (np.clip(a, 0, var.card - 1) for a in (low, high))
-        parts[d] = _successor_range(ctx, tab, ctx.post(var), low, high, bool(grid.wraps[d]))
+        parts[d], more = _successor_range(ctx, tab, ctx.post(var), low, high,
+                                          bool(grid.wraps[d]))
+        wide |= more
     adm = _conjoin(admissible)
     order = [*rest, *reversed(invariant)]
     schedule = (*((parts[d], (x[d],)) for d in order), (adm, ()))
@@ -409,22 +422,23 @@ def _conjoin(fs: list[BDDNode]) -> BDDNode:
 def _offset_range(
     ctx: Context, vars_: Sequence[IntVar], shape: Sequence[int], start: Sequence[int],
     var: IntVar, low: np.ndarray, high: np.ndarray, ok: np.ndarray,
-) -> tuple[BDDNode, BDDNode]:
-    """Where ``ok`` holds, and ``var' − var`` in ``low .. high`` there (offsets in cells,
-    arrays over the block ``shape`` at ``start`` of ``vars_``; anything where ``ok``
-    fails, and the codes beyond the block are left to the caller).
+) -> tuple[BDDNode, BDDNode, BDDNode]:
+    """Where ``ok`` holds; where it holds and ``var' − var`` lies in ``low .. high``;
+    and where it holds and ``low < high`` (offsets in cells, arrays over the block
+    ``shape`` at ``start`` of ``vars_``; the codes beyond the block are left to the
+    caller).
 
-    One diagram of the offset pairs over (u, x) gives ``ok`` and both offsets as
-    bit-vectors of few bits (the cells move by a few cells), and the difference
-    ``var' − var``, small BDDs over the two variables alone, is compared with them: no
-    vector spells the absolute bounds, whose low bits are complex functions of the cell.
-    The diagram leaves out the variables the offsets do not depend on (a dimension
-    that moves on its own, as in DC-DC's first mode).
+    One diagram of the offset pairs over (u, x) gives all three: the relation by
+    :func:`~mas_bdd.symbolic.offsets.offset_relation`, node by node (no vector spells
+    the absolute bounds, whose low bits are complex functions of the cell, and no
+    comparator combines large operands).  The diagram leaves out the variables the
+    offsets do not depend on (a dimension that moves on its own, as in DC-DC's first
+    mode).
     """
     if not ok.any():
-        return ctx.false, ctx.true
+        return ctx.false, ctx.false, ctx.false
     chosen = low[ok]
-    a_min, a_max = int(chosen.min()), int(chosen.max())
+    a_min = int(chosen.min())
     chosen = high[ok]
     b_min, b_max = int(chosen.min()), int(chosen.max())
     width = b_max - b_min + 1
@@ -447,84 +461,28 @@ def _offset_range(
                         [start[a] for a in kept])
     diagram = tab.diagram(key, pad=-1)
     real = diagram.leaves >= 0
-    common = diagram.leaves[real][0]  # the don't-care leaf takes a real one's offsets
-    e_low, e_high = np.divmod(np.where(real, diagram.leaves, common), width)
-    inside = diagram.bdd(real)
-    post = ctx.post(var)
-    above = _signed_compare(ctx, _difference(ctx, var, post, a_min),
-                            diagram.vector(e_low, bits_needed(a_max - a_min + 1)), True)
-    below = _signed_compare(ctx, _difference(ctx, var, post, b_min),
-                            diagram.vector(e_high, bits_needed(width)), False)
-    return inside, above & below
-
-
-def _difference(ctx: Context, pre: IntVar, post: IntVar, c: int) -> list[BDDNode]:
-    """The bits, least significant first, of ``post − pre − c`` in two's complement,
-    ``nbits + 2`` wide (enough for ``|c| < 2**nbits``): ripple adders of
-    ``post + ¬pre + (1 − c)``, whose carries over the interleaved bits stay linear."""
-    m = pre.nbits
-    w = m + 2
-    if not -(1 << m) < c < 1 << m:
-        raise ValueError(f"offset {c} is out of range for {m}-bit variables")
-    bdd, false, true = ctx.bdd, ctx.false, ctx.true
-
-    def xor(f: BDDNode, g: BDDNode) -> BDDNode:
-        return bdd.apply("xor", f, g)
-
-    p = [bdd.var(b) for b in reversed(post.bits)] + [false] * (w - m)
-    q = [~bdd.var(b) for b in reversed(pre.bits)] + [true] * (w - m)
-    total, carry = [], false
-    for s, t in zip(p, q, strict=True):
-        total.append(xor(xor(s, t), carry))
-        carry = (s & t) | (carry & xor(s, t))
-    k = (1 - c) % (1 << w)
-    out, carry = [], false
-    for j, s in enumerate(total):
-        if (k >> j) & 1:
-            out.append(~xor(s, carry))
-            carry = s | carry
-        else:
-            out.append(xor(s, carry))
-            carry = s & carry
-    return out
-
-
-def _signed_compare(
-    ctx: Context, value: list[BDDNode], bound: Sequence[BDDNode], at_least: bool
-) -> BDDNode:
-    """``value ≥ bound`` (``at_least``) or ``value ≤ bound``: ``value`` a two's
-    complement bit-vector (least significant bit first), ``bound`` an unsigned one (most
-    significant first, shorter than ``value``); a ripple comparator from the bottom."""
-    bdd = ctx.bdd
-    extra = len(value) - 1 - len(bound)
-    if extra < 0:
-        raise ValueError("the bound needs fewer bits than the value")
-    ups = [*reversed(bound), *(ctx.false,) * extra]
-    result = ctx.true
-    for v, b in zip(value[:-1], ups, strict=True):
-        if at_least:
-            result = bdd.ite(v, ~b | result, ~b & result)
-        else:
-            result = bdd.ite(v, b & result, b | result)
-    sign = value[-1]
-    return ~sign & result if at_least else sign | result
+    e_low, e_high = np.divmod(diagram.leaves, width)
+    offsets = Offsets(var, ctx.post(var), e_low + a_min, e_high + b_min)
+    return (diagram.bdd(real), offset_relation(ctx, diagram, real, [offsets]),
+            diagram.bdd(real & (e_low + a_min != e_high + b_min)))
 
 
 def _successor_range(
     ctx: Context, tab: Tabulator, post: IntVar, lo: np.ndarray, hi: np.ndarray, wraps: bool
-) -> BDDNode:
-    """``post`` in the cells ``lo .. hi`` (wrapping round where ``lo > hi`` if ``wraps``):
-    one diagram of the pairs (lo, hi) over (u, x) gives both bounds as bit-vectors, and
-    comparators tie them to ``post``."""
+) -> tuple[BDDNode, BDDNode]:
+    """``post`` in the cells ``lo .. hi`` (wrapping round where ``lo > hi`` if ``wraps``),
+    and where the range has more than one cell: one diagram of the pairs (lo, hi) over
+    (u, x) gives both bounds as bit-vectors, and comparators tie them to ``post``."""
     n = post.card
     diagram = tab.diagram((lo * n + hi).astype(np.int32 if n * n < 1 << 31 else np.int64))
     low, high = np.divmod(diagram.leaves, n)
     above = ctx.at_least(post, diagram.vector(low, post.nbits))
     below = ctx.at_most(post, diagram.vector(high, post.nbits))
+    wide = diagram.bdd(low != high)
     if not wraps:
-        return above & below
+        return above & below, wide
     around = diagram.bdd(low > high)
-    return ctx.bdd.ite(around, (above | below) & ctx.valid([post]), above & below)
+    return ctx.bdd.ite(around, (above | below) & ctx.valid([post]), above & below), wide
 
 
 def declare_agent(
