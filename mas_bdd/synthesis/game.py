@@ -60,6 +60,8 @@ class Game:
     on_iteration: Callable[[str, int, BDDNode], None] | None = None  # fixpoint progress
     _allowed: BDDNode | None = field(default=None, init=False, repr=False)
     _deterministic: bool | None = field(default=None, init=False, repr=False)
+    _warm: dict[tuple[str, bool], list[BDDNode]] = field(default_factory=dict, init=False,
+                                                         repr=False)  # see _product
 
     def with_player(self, player: Player) -> Game:
         """This game with one more player (a memory), same constraints and progress."""
@@ -129,19 +131,28 @@ class Game:
         ``allowed_only`` right on the pairs of :meth:`allowed` only (see
         :meth:`_stages`); ``primed``: ``target`` over the post-state variables, if the
         caller has it."""
-        ctx = self.ctx
-        bad = ~(ctx.prime(target, self.state_vars) if primed is None else primed)
-        for rel, posts in self._stages(allowed_only):
-            bad = ctx.and_exists(rel, bad, posts)
-        return ~bad
+        bad = ~(self.ctx.prime(target, self.state_vars) if primed is None else primed)
+        return ~self._product(bad, allowed_only, "forall")
 
     def pre_exists(self, target: BDDNode, allowed_only: bool = False) -> BDDNode:
         """``(s, u)`` with some successor in ``target``; with ``allowed_only`` right on
         the pairs of :meth:`allowed` only (see :meth:`_stages`)."""
+        return self._product(self.ctx.prime(target, self.state_vars), allowed_only, "exists")
+
+    def _product(self, w: BDDNode, allowed_only: bool, kind: str) -> BDDNode:
+        """``∃s'. T ∧ w`` stage by stage, keeping this product's intermediate BDDs alive
+        until the next product of the same ``kind`` has been computed.
+
+        Successive iterates of a fixpoint differ little, so CUDD's computed table hands
+        the next product most of the last one's sub-results; were those nodes dead by
+        then, CUDD would revive them one by one and free them again (on the SCOTS
+        vehicle that bookkeeping was half the attractor's time)."""
         ctx = self.ctx
-        w = ctx.prime(target, self.state_vars)
+        steps = []
         for rel, posts in self._stages(allowed_only):
             w = ctx.and_exists(rel, w, posts)
+            steps.append(w)
+        self._warm[kind, allowed_only] = steps
         return w
 
     def cpre(self, target: BDDNode, primed: BDDNode | None = None) -> BDDNode:
