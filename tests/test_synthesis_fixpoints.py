@@ -148,6 +148,29 @@ def test_reach_avoid(seed):
     check_progress_reaches(rg, attr, target_set, ranks)
 
 
+@pytest.mark.parametrize("seed", range(GAMES))
+def test_reach_avoid_recorded_moves(seed):
+    """Nondeterministic reach-avoid with ``record``: the layers are the explicit ranks
+    and ``moves[k-1]`` holds exactly the pairs (s, u) of the rank-k states with the
+    allowed inputs all of whose successors have rank below k.  A safety fixpoint and a
+    second attractor on the same game run in between, so the products each kind of
+    predecessor keeps alive (``Game._product``) come from other fixpoints too."""
+    rg = random_game(70_000 + seed)
+    ex, game = rg.explicit, rg.game
+    target, target_set = rg.subset(rg.rng.choice([0.05, 0.15, 0.3]))
+    safe, safe_set = rg.subset(rg.rng.choice([0.5, 0.7, 0.9]))
+    other = reach_avoid(game, safe, target)
+    safety(game, safe)
+    attr = reach_avoid(game, target, safe, record=True)
+    ranks = check_attractor(rg, attr, target_set, safe_set)
+    assert attr.moves is not None and len(attr.moves) == len(attr.layers) - 1
+    for k, move in enumerate(attr.moves, start=1):
+        want = {(*s, *u) for s, r in ranks.items() if r == k for u in ex.allowed[s]
+                if all(ranks.get(t, k) < k for t in ex.succ[(s, u)])}
+        assert set(rg.ctx.values(move, [*game.state_vars, *game.input_vars])) == want, k
+    assert reach_avoid(game, safe, target).layers == other.layers
+
+
 # ------------------------------------------------------------------------ deterministic games
 DETERMINISTIC = 60  # random deterministic games per check
 

@@ -175,17 +175,21 @@ class Game:
         every state of ``care`` with an input into the older part is already in
         ``known``, so for deterministic players only inputs into ``frontier`` matter.
         """
-        candidates = care & ~known
-        if self.deterministic:
-            # one successor: it lies in ``known`` iff it lies in the newest layer
-            return candidates & self.pre_exists(frontier, True) & self.allowed()
-        return candidates & self.enforcing(known, known_post)
+        return self._forced(known, frontier, care, known_post) & self.allowed()
 
     def grow(self, known: BDDNode, frontier: BDDNode, care: BDDNode,
              known_post: BDDNode | None = None) -> BDDNode:
         """States of ``care`` outside ``known`` that can be forced into ``known``."""
+        return self.ctx.and_exists(self._forced(known, frontier, care, known_post),
+                                   self.allowed(), self.input_vars)
+
+    def _forced(self, known: BDDNode, frontier: BDDNode, care: BDDNode,
+                known_post: BDDNode | None) -> BDDNode:
+        """``(s, u)`` of :meth:`entering` before the allowed inputs are conjoined: the
+        candidates ``care ∖ known`` go in first, as they shrink while the attractor
+        grows and the predecessor over the whole state space does not."""
         candidates = care & ~known
         if self.deterministic:
-            good = candidates & self.pre_exists(frontier, True)
-            return self.ctx.and_exists(good, self.allowed(), self.input_vars)
-        return candidates & self.cpre(known, known_post)
+            # one successor: it lies in ``known`` iff it lies in the newest layer
+            return candidates & self.pre_exists(frontier, True)
+        return candidates & self.pre_forall(known, True, known_post)
