@@ -195,15 +195,17 @@ class Continuous:
         radius = self.radius(eta, inputs)[:, None, :]
         if self.affine is not None:  # no RK4 stages to hold: one pass, one expm
             mid = self._flow(centres[None], inputs[:, None, :])
-            lo, hi = mid - radius, mid + radius
         else:
-            lo = np.empty((len(inputs), len(centres), n))
+            mid = np.empty((len(inputs), len(centres), n))
             chunk = max(1, CHUNK_POINTS // max(1, len(inputs)))
             for start in range(0, len(centres), chunk):
                 part = centres[None, start : start + chunk]
-                lo[:, start : start + chunk] = self._flow(part, inputs[:, None, :])
-            hi = lo + radius
-            lo -= radius
+                mid[:, start : start + chunk] = self._flow(part, inputs[:, None, :])
+        hi = np.empty(mid.shape)
+        lo = mid if mid.flags.writeable else np.empty(mid.shape)
+        for d in range(n):  # a column at a time: numpy loops slowly over a short last axis
+            np.add(mid[..., d], radius[..., d], out=hi[..., d])
+            np.subtract(mid[..., d], radius[..., d], out=lo[..., d])
         # a dimension whose row of L(u) is zero off the diagonal, without disturbance,
         # follows a 1-D flow ẋ_d = g(x_d): order-preserving, so the image of the half-open
         # interval [a, b) is [φ(a), φ(b)) and the box's upper bound is not attained

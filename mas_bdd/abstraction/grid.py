@@ -144,12 +144,25 @@ class Grid:
 
     def centre(self, index: np.ndarray) -> np.ndarray:
         """Centre of the cells with integer ``index`` (last axis = dimension)."""
-        return np.asarray(self.lower) + np.asarray(index) * np.asarray(self.eta)
+        index = np.asarray(index)
+        out = np.empty(index.shape)
+        for d in range(self.dim):  # a column at a time (see to_cells)
+            np.multiply(index[..., d], self.eta[d], out=out[..., d])
+            out[..., d] += self.lower[d]
+        return out
 
     def to_cells(self, points: np.ndarray) -> np.ndarray:
-        """Positions measured in cells from the first edge (not wrapped)."""
-        cells = np.subtract(points, self.edge, dtype=float)
-        cells /= np.asarray(self.eta)
+        """Positions measured in cells from the first edge (not wrapped).
+
+        One dimension at a time: broadcasting a ``(dim,)`` vector runs numpy's inner
+        loop over the short last axis, several times slower on these large arrays.
+        """
+        points = np.asarray(points, dtype=float)
+        cells = np.empty(points.shape)
+        edge = self.edge
+        for d in range(self.dim):
+            np.subtract(points[..., d], edge[d], out=cells[..., d])
+            cells[..., d] /= self.eta[d]
         return cells
 
     def cell_of(self, points: np.ndarray) -> np.ndarray:

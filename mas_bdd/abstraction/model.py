@@ -96,14 +96,14 @@ def _reach_ranges(
     lo = quantise(grid.to_cells(boxes.lo))
     np.floor(lo, out=lo)
     hi = quantise(grid.to_cells(boxes.hi))
-    hi_closed = np.broadcast_to(boxes.hi_closed, hi.shape)
-    if hi_closed.all():
+    closed = np.asarray(boxes.hi_closed)  # tested before broadcasting: small
+    if closed.all():
         np.floor(hi, out=hi)
-    elif not hi_closed.any():  # open above: the cell below an edge the bound lies on
+    elif not closed.any():  # open above: the cell below an edge the bound lies on
         np.ceil(hi, out=hi)
         hi -= 1
     else:
-        hi = np.where(hi_closed, np.floor(hi), np.ceil(hi) - 1)
+        hi = np.where(np.broadcast_to(closed, hi.shape), np.floor(hi), np.ceil(hi) - 1)
     np.maximum(hi, lo, out=hi)  # a degenerate open interval still contains its cell
     return lo, hi
 
