@@ -31,6 +31,7 @@ from mas_bdd.abstraction import (
     successor_table,
     vehicle,
 )
+from mas_bdd.abstraction.model import _offset_range
 from mas_bdd.symbolic import Context
 
 PAPER_INPUTS = np.array(
@@ -686,3 +687,25 @@ def test_shift_invariant_relation_equals_the_one_of_every_cell(make):
     assert fast.parts and not slow.parts
     assert fast.num_transitions() == slow.num_transitions() > 0
     assert fast.transitions == slow.transitions and fast.admissible == slow.admissible
+
+
+def test_offset_range_with_a_key_wider_than_int32():
+    """Offsets spread over 60,001 values with ranges up to 50,001 cells wide: their
+    (low, high) keys pass 2**31, so they are built in 64 bits (not wrapped round)."""
+    ctx = Context()
+    (x,) = ctx.declare_block([("x", 1 << 17)])
+    (u,) = ctx.declare_block([("u", 1)], primed=False)
+    low = np.array([[0, 60_000, 0, 60_000]], dtype=np.int32)
+    high = low + np.array([[0, 0, 50_000, 50_000]], dtype=np.int32)
+    inside, part, wide = _offset_range(ctx, [u, x], (1, 4), (0, 0), x, low.copy(), high,
+                                       np.ones((1, 4), dtype=bool))
+    post = ctx.post(x)
+    for c in range(4):
+        at = part & ctx.eq(x, c)
+        assert ctx.count(at, [u, x, post]) == high[0, c] - low[0, c] + 1
+        for y, member in ((c + low[0, c], True), (c + high[0, c], True),
+                          (c + low[0, c] - 1, False), (c + high[0, c] + 1, False)):
+            if 0 <= y < post.card:
+                assert (at & ctx.eq(post, y) != ctx.false) == member
+    block = ctx.in_set(x, range(4))  # the block; codes beyond it are the caller's
+    assert ctx.count(wide & inside & block, [u, x]) == 2

@@ -53,8 +53,8 @@ class SuccessorTable:
     are meaningful where the pair is admissible.
     """
 
-    lo: np.ndarray  # (inputs, cells, dim) int
-    hi: np.ndarray  # (inputs, cells, dim) int, inclusive
+    lo: np.ndarray  # (inputs, cells, dim) int32, a view of dimension-major storage
+    hi: np.ndarray  # (inputs, cells, dim) int32, inclusive
     admissible: np.ndarray  # (inputs, cells) bool
 
 
@@ -67,19 +67,22 @@ def successor_table(
     time; ``centres``: those cells' centres if already known."""
     if centres is None:
         centres = grid.centres_of(cells)
-    shape = (len(inputs), len(centres), grid.dim)
-    out_lo = np.empty(shape, dtype=np.int64)
-    out_hi = np.empty(shape, dtype=np.int64)
-    admissible = np.ones(shape[:-1], dtype=bool)
+    if max(grid.shape) >= 1 << 30:
+        raise ValueError(f"a grid of {max(grid.shape)} cells on one dimension is too large")
+    shape = (grid.dim, len(inputs), len(centres))  # one contiguous array per dimension
+    out_lo = np.empty(shape, dtype=np.int32)
+    out_hi = np.empty(shape, dtype=np.int32)
+    admissible = np.ones(shape[1:], dtype=bool)
     step = max(1, PASS // max(1, len(inputs)))
     for s in range(0, len(centres), step):
         part = slice(s, s + step)
         lo, hi = _reach_ranges(grid, inputs, dynamics, centres[part])
         for d in range(grid.dim):
-            out_lo[:, part, d], out_hi[:, part, d], ok = _on_grid(grid, d, lo[..., d],
+            out_lo[d, :, part], out_hi[d, :, part], ok = _on_grid(grid, d, lo[..., d],
                                                                   hi[..., d])
             admissible[:, part] &= ok
-    return SuccessorTable(lo=out_lo, hi=out_hi, admissible=admissible)
+    return SuccessorTable(lo=out_lo.transpose(1, 2, 0), hi=out_hi.transpose(1, 2, 0),
+                          admissible=admissible)
 
 
 def _reach_ranges(
@@ -288,18 +291,19 @@ def _block_relation(
     parts = []
     wide = ctx.false
     for d, var in enumerate(x):
-        lo, hi = (a[:, :, d].reshape(shape) for a in (table.lo, table.hi))
+        lo, hi = (a[:, :, d].reshape(shape) for a in (table.lo, table.hi))  # views
         if grid.wraps[d]:
             lo, hi = (np.clip(a, 0, var.card - 1) for a in (lo, hi))
             part, more = _successor_range(ctx, tab, ctx.post(var), lo, hi, True)
             parts.append(part)
             wide |= more
             continue
-        index = (np.arange(shape[1 + d]) + start[1 + d]).reshape(
+        index = np.arange(start[1 + d], start[1 + d] + shape[1 + d], dtype=lo.dtype).reshape(
             (1,) * (1 + d) + (-1,) + (1,) * (grid.dim - 1 - d))
         ok = (lo >= 0) & (hi < var.card)
-        inside, part, more = _offset_range(ctx, [u, *x], shape, start, var, lo - index,
-                                           hi - index, ok)
+        lo -= index  # offsets, in the block's own table
+        hi -= index
+        inside, part, more = _offset_range(ctx, [u, *x], shape, start, var, lo, hi, ok)
         admissible &= inside
         parts.append(part)
         wide |= more
@@ -426,7 +430,7 @@ def _offset_range(
     """Where ``ok`` holds; where it holds and ``var' − var`` lies in ``low .. high``;
     and where it holds and ``low < high`` (offsets in cells, arrays over the block
     ``shape`` at ``start`` of ``vars_``; the codes beyond the block are left to the
-    caller).
+    caller).  ``low`` is overwritten.
 
     One diagram of the offset pairs over (u, x) gives all three: the relation by
     :func:`~mas_bdd.symbolic.offsets.offset_relation`, node by node (no vector spells
@@ -437,16 +441,17 @@ def _offset_range(
     """
     if not ok.any():
         return ctx.false, ctx.false, ctx.false
-    chosen = low[ok]
-    a_min = int(chosen.min())
-    chosen = high[ok]
-    b_min, b_max = int(chosen.min()), int(chosen.max())
+    top, bottom = np.iinfo(low.dtype).max, np.iinfo(low.dtype).min
+    a_min, a_max = int(low.min(where=ok, initial=top)), int(low.max(where=ok, initial=bottom))
+    b_min = int(high.min(where=ok, initial=top))
+    b_max = int(high.max(where=ok, initial=bottom))
     width = b_max - b_min + 1
-    key = low - a_min
+    key = low if (a_max - a_min + 1) * width < 1 << 31 else low.astype(np.int64)
+    key -= a_min  # (low - a_min) * width + (high - b_min), in place
     key *= width
     key += high
     key -= b_min
-    key[~ok] = -1
+    np.copyto(key, -1, where=~ok)
     kept = []
     for axis in range(key.ndim):
         n = key.shape[axis]
@@ -474,7 +479,7 @@ def _successor_range(
     and where the range has more than one cell: one diagram of the pairs (lo, hi) over
     (u, x) gives both bounds as bit-vectors, and comparators tie them to ``post``."""
     n = post.card
-    diagram = tab.diagram((lo * n + hi).astype(np.int32 if n * n < 1 << 31 else np.int64))
+    diagram = tab.diagram(lo.astype(np.int32 if n * n < 1 << 31 else np.int64) * n + hi)
     low, high = np.divmod(diagram.leaves, n)
     above = ctx.at_least(post, diagram.vector(low, post.nbits))
     below = ctx.at_most(post, diagram.vector(high, post.nbits))
