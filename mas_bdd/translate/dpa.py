@@ -58,6 +58,7 @@ from typing import Any
 from ..automata import Acceptance, AcceptanceKind, Automaton, new_manager
 from ..automata.digraph import cyclic, sccs
 from ..ltl import Formula, Op, conj, disj, neg, nnf, simplify
+from ..ltl.reduce import reduce
 from .dpa_af import AfEngine
 from .dpa_edges import cycle_edge_colours, reduce_edge_colours, split
 from .dpa_master import Component, Jumps, includes
@@ -120,7 +121,7 @@ def translate_dpa(formula: Formula, max_states: int = MAX_STATES,
     """
     aps = tuple(sorted(formula.atoms()))
     shared = _Shared(aps)  # one for all the constructions below: they share its caches
-    g = simplify(nnf(formula, keep_xor=True))
+    g = reduce(simplify(nnf(formula, keep_xor=True)))
     state_based = _built(aps, _explicit(g, shared, max_states, False), max_states, False)
     if not transition_based:
         return state_based

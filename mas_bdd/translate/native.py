@@ -25,6 +25,7 @@ from contextlib import contextmanager
 
 from ..automata import Acceptance, Automaton, new_manager
 from ..ltl import Formula, balance, height, is_safety_cosafety_combination, nnf, simplify
+from ..ltl.reduce import reduce
 from .dpa import translate_dpa
 from .errors import TranslationError
 from .minimize import minimize_blocks, quotient_flags
@@ -77,7 +78,7 @@ def _recursion_room(levels: int) -> Iterator[None]:
 
 
 def _translate(f: Formula, transition_based: bool) -> Automaton:
-    g = simplify(nnf(f))
+    g = reduce(simplify(nnf(f)))
     aps = tuple(sorted(f.atoms()))
     direct = recurrence_automaton(g, aps, transition_based)
     if direct is not None:

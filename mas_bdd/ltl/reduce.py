@@ -1,0 +1,190 @@
+"""Rewrites by syntactic classes and syntactic implication (Etessami & Holzmann 2000;
+Somenzi & Bloem 2000), applied before translation.
+
+A formula is *eventual* when its language is closed under adding a prefix (``F e = e``),
+*universal* when it is closed under removing one (``G u = u``) and *suspendable* when both
+(``X s = s``, as ``GF a``, ``FG a`` and their Boolean combinations). The classes are
+decided syntactically, bottom-up. A suspendable operand does not depend on where a
+temporal operator looks, so it is moved out of it: ``F(a & GF b) = F a & GF b``,
+``G(a | FG b) = G a | FG b``; eventual and universal operands leave ``F`` and ``G``
+where these distribute, and operators whose right operand is already of the class are
+dropped (``a U F b = F b``). In a conjunction or disjunction an operand implied by (or
+implying) another one goes (``F a | G a = F a``), and ``a U b = b`` when ``a`` implies
+``b``. Each rule is an equivalence; the input is in negation normal form (``xor`` and
+``<->`` may stay, as opaque Boolean nodes) and so is the output. Fewer nested temporal
+operators make the Master Theorem's guesses fewer and the automata smaller.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from functools import lru_cache
+
+from .formula import FALSE, TRUE, Formula, Op
+from .rewrite import _balanced, _chain, simplify
+
+__all__ = ["classes", "reduce"]
+
+_BOOLEAN = frozenset({Op.AND, Op.OR})
+
+
+def reduce(f: Formula) -> Formula:
+    """``f`` rewritten by the rules above (equivalent, in NNF if ``f`` is)."""
+    if not f.args:
+        return f
+    return _reduced(f)
+
+
+@lru_cache(maxsize=1 << 16)
+def classes(f: Formula) -> tuple[bool, bool]:
+    """(eventual, universal), decided syntactically (a sound under-approximation)."""
+    op, args = f.op, f.args
+    if op is Op.TRUE or op is Op.FALSE:
+        return True, True
+    if op is Op.AP:
+        return False, False
+    cs = [classes(a) for a in args]
+    if op is Op.NOT:  # a complement is eventual where the operand is universal
+        return cs[0][1], cs[0][0]
+    if op is Op.X:
+        return cs[0]
+    if op is Op.F:
+        return True, cs[0][1]
+    if op is Op.G:
+        return cs[0][0], True
+    if op is Op.EQUIV or op is Op.XOR:  # a complement swaps the classes: only both stay
+        both = all(e and u for e, u in cs)
+        return both, both
+    (ea, ua), (eb, ub) = cs
+    if op is Op.AND or op is Op.OR:
+        return ea and eb, ua and ub
+    if op is Op.IMPLIES:  # !a | b
+        return ua and eb, ea and ub
+    if op is Op.U:
+        return eb, ua and ub
+    if op is Op.R:
+        return ea and eb, ub
+    return ea and eb, ua and ub  # W and M
+
+
+def _suspendable(f: Formula) -> bool:
+    e, u = classes(f)
+    return e and u
+
+
+@lru_cache(maxsize=1 << 16)
+def _reduced(f: Formula) -> Formula:
+    args = tuple(reduce(a) for a in f.args)
+    op = f.op
+    if op in _BOOLEAN:
+        return _boolean(op, _chain(Formula(op, args)))
+    if len(args) == 1:
+        return _unary(op, args[0])
+    if op in (Op.U, Op.R, Op.W, Op.M):
+        return _binary(op, *args)
+    return simplify(Formula(op, args))
+
+
+def _make(op: Op, *args: Formula) -> Formula:
+    """``op(args)`` with the light simplifications (constants, idempotence)."""
+    return simplify(Formula(op, args))
+
+
+def _join(op: Op, parts: list[Formula]) -> Formula:
+    """The conjunction or disjunction of ``parts`` (``true``/``false`` if none)."""
+    if not parts:
+        return TRUE if op is Op.AND else FALSE
+    return simplify(_balanced(op, parts))
+
+
+def _pull(g: Formula, moves: Callable[[Formula], bool],
+          inside: Callable[[Formula], Formula]) -> Formula | None:
+    """``g``, a chain of ``&`` or ``|``, with the operands ``moves`` picks kept and
+    ``inside`` applied to the chain of the others (in the place of the first of them);
+    None if none or all of them move."""
+    parts = _chain(g)
+    stay = [p for p in parts if not moves(p)]
+    if len(stay) == len(parts) or not stay:
+        return None
+    first = next(i for i, p in enumerate(parts) if not moves(p))
+    kept = [p for i, p in enumerate(parts) if i == first or moves(p)]
+    kept[kept.index(parts[first])] = inside(_join(g.op, stay))
+    return _boolean(g.op, kept)
+
+
+def _unary(op: Op, a: Formula) -> Formula:
+    if op is Op.NOT:
+        return _make(op, a)
+    e, u = classes(a)
+    if (op is Op.F and e) or (op is Op.G and u) or (op is Op.X and e and u):
+        return a
+    if op is not Op.X and a.op is Op.X:  # F X b = X F b, G X b = X G b
+        return _unary(Op.X, _unary(op, a.args[0]))
+    if a.op in _BOOLEAN:  # a suspendable operand leaves; universal ones leave G over &
+        moves = (lambda p: classes(p)[1]) if (op, a.op) == (Op.G, Op.AND) else _suspendable
+        got = _pull(a, moves, lambda rest: _unary(op, rest))
+        if got is not None:
+            return got
+    return _make(op, a)
+
+
+def _binary(op: Op, a: Formula, b: Formula) -> Formula:
+    e, u = classes(b)
+    if op is Op.U and (e or implies(a, b)):
+        return b  # a U e = e; a U b = b when a implies b
+    if op is Op.R and (u or implies(b, a)):
+        return b
+    if (op is Op.W and implies(a, b)) or (op is Op.M and implies(b, a)):
+        return b
+    # a suspendable operand of b leaves: a U (x op s) = (a U x) op s for & and |;
+    # a R likewise; a W (x | s) = (a W x) | s; a M (x & s) = (a M x) & s
+    kinds = {Op.U: _BOOLEAN, Op.R: _BOOLEAN, Op.W: {Op.OR}, Op.M: {Op.AND}}[op]
+    if b.op in kinds:
+        got = _pull(b, _suspendable, lambda rest: _binary(op, a, rest))
+        if got is not None:
+            return got
+    return _make(op, a, b)
+
+
+def _boolean(op: Op, parts: list[Formula]) -> Formula:
+    """A chain of ``op`` over ``parts`` without the operands another one makes redundant:
+    in a disjunction one that implies another, in a conjunction one implied by another."""
+    kept: list[Formula] = []
+    for p in parts:
+        for q in _chain(p) if p.op is op else [p]:
+            if op is Op.OR:
+                if any(implies(q, k) for k in kept):
+                    continue
+                kept = [k for k in kept if not implies(k, q)]
+            else:
+                if any(implies(k, q) for k in kept):
+                    continue
+                kept = [k for k in kept if not implies(q, k)]
+            kept.append(q)
+    return _join(op, kept)
+
+
+@lru_cache(maxsize=1 << 16)
+def implies(p: Formula, q: Formula) -> bool:
+    """Whether ``p`` implies ``q`` by a syntactic argument (sound, not complete)."""
+    if p in (q, FALSE) or q == TRUE:
+        return True
+    if p.op is Op.OR:
+        return implies(p.args[0], q) and implies(p.args[1], q)
+    if q.op is Op.AND:
+        return implies(p, q.args[0]) and implies(p, q.args[1])
+    if p.op is Op.AND and (implies(p.args[0], q) or implies(p.args[1], q)):
+        return True
+    if q.op is Op.OR and (implies(p, q.args[0]) or implies(p, q.args[1])):
+        return True
+    if p.op is Op.G and implies(p.args[0], q):  # G a implies a
+        return True
+    if q.op is Op.F and implies(p, q.args[0]):  # a implies F a
+        return True
+    if q.op in (Op.U, Op.W) and implies(p, q.args[1]):  # b implies a U b, a W b
+        return True
+    if p.op in (Op.R, Op.M) and implies(p.args[1], q):  # a R b, a M b imply b
+        return True
+    if p.op is q.op and p.op in (Op.X, Op.F, Op.G):  # monotone
+        return implies(p.args[0], q.args[0])
+    return False
