@@ -119,6 +119,10 @@ def test_implies_is_sound(seed):
     ("G(a & G b)", "G a & G b"),
     ("a U (a | b)", "a | b"),
     ("(a & b) W b", "b"),
+    ("G(a U b)", "G(a | b) & G F b"),
+    ("G(a W b)", "G(a | b)"),
+    ("F(a R b)", "F(a & b) | F G b"),
+    ("F(a M b)", "F(a & b)"),
 ])
 def test_rules(text, reduced):
     assert reduce(simplify(nnf(parse(text)))) == simplify(nnf(parse(reduced)))

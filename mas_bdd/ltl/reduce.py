@@ -6,13 +6,15 @@ A formula is *eventual* when its language is closed under adding a prefix (``F e
 (``X s = s``, as ``GF a``, ``FG a`` and their Boolean combinations). The classes are
 decided syntactically, bottom-up. A suspendable operand does not depend on where a
 temporal operator looks, so it is moved out of it: ``F(a & GF b) = F a & GF b``,
-``G(a | FG b) = G a | FG b``; eventual and universal operands leave ``F`` and ``G``
-where these distribute, and operators whose right operand is already of the class are
-dropped (``a U F b = F b``). In a conjunction or disjunction an operand implied by (or
-implying) another one goes (``F a | G a = F a``), and ``a U b = b`` when ``a`` implies
-``b``. Each rule is an equivalence; the input is in negation normal form (``xor`` and
-``<->`` may stay, as opaque Boolean nodes) and so is the output. Fewer nested temporal
-operators make the Master Theorem's guesses fewer and the automata smaller.
+``G(a | FG b) = G a | FG b``; universal operands leave ``G`` over ``&``; operators whose
+right operand is already of the class go (``a U F b = F b``, ``F GF a = GF a``,
+``a R G b = G b``); ``X`` moves above ``F`` and ``G`` (``F X a = X F a``); under ``G`` an
+until needs only its recurrence, ``G(a U b) = G(a | b) & GF b`` (dually under ``F``). In
+a conjunction or disjunction an operand implied by (or implying) another one goes
+(``F a | G a = F a``), and ``a U b = b`` when ``a`` implies ``b``. Each rule is an
+equivalence; the input is in negation normal form (``xor`` and ``<->`` may stay, as
+opaque Boolean nodes) and so is the output. Fewer nested temporal operators make the
+Master Theorem's guesses fewer and the automata smaller.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from .rewrite import _balanced, _chain, simplify
 __all__ = ["classes", "reduce"]
 
 _BOOLEAN = frozenset({Op.AND, Op.OR})
+_UNTIL_UNDER = frozenset({(Op.G, Op.U), (Op.G, Op.W), (Op.F, Op.R), (Op.F, Op.M)})
 
 
 def reduce(f: Formula) -> Formula:
@@ -120,6 +123,13 @@ def _unary(op: Op, a: Formula) -> Formula:
         return a
     if op is not Op.X and a.op is Op.X:  # F X b = X F b, G X b = X G b
         return _unary(Op.X, _unary(op, a.args[0]))
+    if (op, a.op) in _UNTIL_UNDER:  # G(x W y) = G(x | y), G(x U y) = G(x | y) & GF y, duals
+        x, y = a.args
+        inner = _unary(op, _boolean(Op.OR if op is Op.G else Op.AND, [x, y]))
+        if a.op in (Op.W, Op.M):
+            return inner
+        recur = _unary(op, _unary(Op.F if op is Op.G else Op.G, y))
+        return _boolean(Op.AND if op is Op.G else Op.OR, [inner, recur])
     if a.op in _BOOLEAN:  # a suspendable operand leaves; universal ones leave G over &
         moves = (lambda p: classes(p)[1]) if (op, a.op) == (Op.G, Op.AND) else _suspendable
         got = _pull(a, moves, lambda rest: _unary(op, rest))
