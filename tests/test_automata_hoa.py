@@ -5,6 +5,7 @@ import random
 from dataclasses import replace
 
 import pytest
+from lassos import random_lasso
 from seeds import fresh
 
 from mas_bdd.automata import (
@@ -71,11 +72,6 @@ def assert_same_automaton(a, b):
             assert same_function(a.bdd, u, b.bdd, v, a.aps), q
 
 
-def random_lasso(rng, aps):
-    def word(n):
-        return [frozenset(p for p in aps if rng.random() < 0.5) for _ in range(n)]
-
-    return word(rng.randint(0, 4)), word(rng.randint(1, 4))
 
 
 def random_automaton(rng, acceptance, aps=("a", "b"), complete=True):

@@ -3,9 +3,10 @@
 import random
 
 import pytest
+from lassos import is_nnf, random_lasso
 from seeds import fresh
 
-from mas_bdd.ltl import Op, holds_on_lasso, nnf, parse, random_formula, simplify
+from mas_bdd.ltl import holds_on_lasso, nnf, parse, random_formula, simplify
 from mas_bdd.ltl.formula import Formula
 from mas_bdd.ltl.reduce import classes, implies, reduce
 from mas_bdd.translate import dpa, native, translate
@@ -13,19 +14,8 @@ from mas_bdd.translate import dpa, native, translate
 ATOMS = ["a", "b", "c"]
 
 
-def random_lasso(rng, atoms):
-    def word(n):
-        return [frozenset(x for x in atoms if rng.random() < 0.5) for _ in range(n)]
-
-    return word(rng.randint(0, 4)), word(rng.randint(1, 4))
 
 
-def in_nnf(f):
-    if f.op in (Op.IMPLIES, Op.EQUIV, Op.XOR):
-        return False
-    if f.op is Op.NOT:
-        return f.args[0].op is Op.AP
-    return all(in_nnf(g) for g in f.args)
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -38,8 +28,8 @@ def test_reduce_is_an_equivalence(seed):
         for keep in (False, True):
             g = simplify(nnf(f, keep_xor=keep))
             r = reduce(g)
-            if not keep and in_nnf(g):
-                assert in_nnf(r), (g, r)
+            if not keep and is_nnf(g):
+                assert is_nnf(r), (g, r)
             for _ in range(4):
                 prefix, loop = random_lasso(rng, ATOMS)
                 assert holds_on_lasso(r, prefix, loop) == holds_on_lasso(g, prefix, loop), \

@@ -3,6 +3,7 @@
 import random
 
 import pytest
+from lassos import is_nnf, random_lasso
 from seeds import fresh
 
 from mas_bdd.ltl import (
@@ -83,19 +84,8 @@ def test_loop_must_be_nonempty():
         holds_on_lasso(parse("a"), [A], [])
 
 
-def random_lasso(rng, atoms):
-    def word(n):
-        return [frozenset(x for x in atoms if rng.random() < 0.5) for _ in range(n)]
-
-    return word(rng.randint(0, 4)), word(rng.randint(1, 4))
 
 
-def is_nnf(f):
-    if f.op in (Op.IMPLIES, Op.EQUIV, Op.XOR):
-        return False
-    if f.op is Op.NOT:
-        return f.args[0].op is Op.AP
-    return all(is_nnf(g) for g in f.args)
 
 
 def test_nnf_and_simplify_preserve_semantics_on_random_lassos():

@@ -13,6 +13,7 @@ import random
 from pathlib import Path
 
 import pytest
+from lassos import random_lasso
 
 from mas_bdd.ltl import FALSE, TRUE, Formula, Op, ap, holds_on_lasso, parse
 
@@ -71,11 +72,6 @@ def corpus():
     return rows
 
 
-def random_lasso(rng, atoms):
-    def word(n):
-        return [frozenset(x for x in atoms if rng.random() < 0.5) for _ in range(n)]
-
-    return word(rng.randint(0, 3)), word(rng.randint(1, 3))
 
 
 def test_the_corpus_has_both_directions():
@@ -94,7 +90,7 @@ def test_we_read_what_spot_reads(origin):
         assert spots.atoms() <= mine.atoms(), (text, lbt)
         atoms = sorted(mine.atoms())
         for _ in range(12):
-            prefix, loop = random_lasso(rng, atoms)
+            prefix, loop = random_lasso(rng, atoms, longest=3)
             assert holds_on_lasso(mine, prefix, loop) == holds_on_lasso(spots, prefix, loop), \
                 (text, lbt, prefix, loop)
 

@@ -9,6 +9,7 @@ against the general parity construction they bypass (same verdict on every lasso
 import random
 
 import pytest
+from lassos import random_lasso
 from seeds import fresh
 
 from mas_bdd.ltl import OPERATORS, Op, holds_on_lasso, parse, random_formula
@@ -19,11 +20,6 @@ from mas_bdd.translate.recurrence import recurrence_automaton
 ATOMS = ("a", "b", "c")
 
 
-def random_lasso(rng, atoms, p=0.5):
-    def word(n):
-        return [frozenset(x for x in atoms if rng.random() < p) for _ in range(n)]
-
-    return word(rng.randint(0, 4)), word(rng.randint(1, 4))
 
 
 def shift(prefix, loop, i):

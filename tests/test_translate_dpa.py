@@ -3,6 +3,7 @@
 import random
 
 import pytest
+from lassos import random_lasso
 from seeds import fresh
 
 from mas_bdd.automata import AcceptanceKind
@@ -25,11 +26,6 @@ from mas_bdd.translate.dpa_reduce import reduce_colours
 ATOMS = ["a", "b", "c", "d"]
 
 
-def random_lasso(rng, atoms):
-    def word(n):
-        return [frozenset(x for x in atoms if rng.random() < 0.5) for _ in range(n)]
-
-    return word(rng.randint(0, 4)), word(rng.randint(1, 4))
 
 
 def check_shape(aut, f):

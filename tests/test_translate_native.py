@@ -4,6 +4,7 @@ import random
 from dataclasses import replace
 
 import pytest
+from lassos import random_lasso
 from seeds import fresh
 
 from mas_bdd.automata import AcceptanceKind
@@ -25,11 +26,6 @@ SAFE_OPS = {Op.AND, Op.OR, Op.X, Op.G, Op.R, Op.W}
 COSAFE_OPS = {Op.AND, Op.OR, Op.X, Op.F, Op.U, Op.M}
 
 
-def random_lasso(rng, atoms):
-    def word(n):
-        return [frozenset(x for x in atoms if rng.random() < 0.5) for _ in range(n)]
-
-    return word(rng.randint(0, 4)), word(rng.randint(1, 4))
 
 
 def filtered_formula(rng, atoms):

@@ -5,6 +5,7 @@ import random
 
 import networkx as nx
 import pytest
+from lassos import random_lasso
 from seeds import fresh
 
 from mas_bdd.automata import for_games, from_hoa, from_json, to_hoa, to_json
@@ -14,11 +15,6 @@ from mas_bdd.translate import translate
 ATOMS = ("a", "b", "c")
 
 
-def random_lasso(rng, atoms):
-    def word(n):
-        return [frozenset(x for x in atoms if rng.random() < 0.5) for _ in range(n)]
-
-    return word(rng.randint(0, 4)), word(rng.randint(1, 4))
 
 
 @pytest.mark.parametrize("seed", range(4))
