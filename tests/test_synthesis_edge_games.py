@@ -125,9 +125,20 @@ def edge_taken(aut: Automaton, q: int, letter) -> tuple[int, bool]:
     return hit
 
 
-def explicit_product(ctx, grid, model, aut, masks):
-    """Allowed inputs and successors ``(state, good)`` of the explicit product."""
+def explicit_product(ctx, grid, model, aut, masks, edges=True):
+    """Allowed inputs and successors ``(state, good)`` of the explicit product. With
+    ``edges`` a transition is good when its automaton edge is marked (Büchi) or unmarked
+    (co-Büchi); else, on a state-based automaton, when it enters a state whose colour is
+    even (marked for Büchi, unmarked for co-Büchi)."""
     buchi_kind = aut.acceptance.kind is AcceptanceKind.BUCHI
+
+    def step(q, letter):
+        if edges:
+            dst, marked = edge_taken(aut, q, letter)
+            return dst, marked == buchi_kind
+        dst = aut.step(q, letter)
+        return dst, (0 in aut.marks[dst]) == buchi_kind
+
     states = [(*c, q) for c in itertools.product(*(range(n) for n in grid.shape))
               for q in range(aut.num_states)]
     succ: dict = {}
@@ -135,25 +146,7 @@ def explicit_product(ctx, grid, model, aut, masks):
         cell, k, nxt = t[:2], t[2], t[3:]
         for q in range(aut.num_states):
             for lt in letters_at(masks, nxt):
-                dst, marked = edge_taken(aut, q, lt)
-                succ.setdefault(((*cell, q), k), set()).add(((*nxt, dst), marked == buchi_kind))
-    allowed = {s: sorted(k for (s2, k) in succ if s2 == s) for s in states}
-    return states, allowed, succ
-
-
-def explicit_split_product(ctx, grid, model, split, masks):
-    """As :func:`explicit_product` on a state-based automaton: a transition is good when
-    it enters a state whose colour is even (marked for Büchi, unmarked for co-Büchi)."""
-    buchi_kind = split.acceptance.kind is AcceptanceKind.BUCHI
-    states = [(*c, q) for c in itertools.product(*(range(n) for n in grid.shape))
-              for q in range(split.num_states)]
-    succ: dict = {}
-    for t in ctx.values(model.transitions, [*model.x, model.u, *model.x_post]):
-        cell, k, nxt = t[:2], t[2], t[3:]
-        for q in range(split.num_states):
-            for lt in letters_at(masks, nxt):
-                dst = split.step(q, lt)
-                good = (0 in split.marks[dst]) == buchi_kind
+                dst, good = step(q, lt)
                 succ.setdefault(((*cell, q), k), set()).add(((*nxt, dst), good))
     allowed = {s: sorted(k for (s2, k) in succ if s2 == s) for s in states}
     return states, allowed, succ
@@ -233,7 +226,7 @@ def test_edge_games_match_explicit_and_state_based(seed, buchi_kind, determinist
     assert solved.winning == want
     lifted = solved.strategy()
     assert lifted.domain() == want
-    states, allowed, succ = explicit_split_product(ctx, grid, model, split, masks)
+    states, allowed, succ = explicit_product(ctx, grid, model, split, masks, edges=False)
     check_closed_loop(lifted, prod.state, allowed, succ, set(ctx.values(want, list(prod.state))),
                       buchi_kind)
 
