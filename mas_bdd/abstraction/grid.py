@@ -145,6 +145,8 @@ class Grid:
     def centre(self, index: np.ndarray) -> np.ndarray:
         """Centre of the cells with integer ``index`` (last axis = dimension)."""
         index = np.asarray(index)
+        if index.ndim == 0 or index.shape[-1] != self.dim:  # numpy's broadcasting
+            return np.asarray(self.lower) + index * np.asarray(self.eta)
         out = np.empty(index.shape)
         for d in range(self.dim):  # a column at a time (see to_cells)
             np.multiply(index[..., d], self.eta[d], out=out[..., d])
@@ -158,6 +160,8 @@ class Grid:
         loop over the short last axis, several times slower on these large arrays.
         """
         points = np.asarray(points, dtype=float)
+        if points.ndim == 0 or points.shape[-1] != self.dim:  # numpy's broadcasting
+            return (points - self.edge) / np.asarray(self.eta)
         cells = np.empty(points.shape)
         edge = self.edge
         for d in range(self.dim):

@@ -28,6 +28,9 @@ from .rewrite import _balanced, _chain, simplify
 __all__ = ["classes", "reduce"]
 
 _BOOLEAN = frozenset({Op.AND, Op.OR})
+MAX_OPERANDS = 16
+"""Longest chain of ``&`` or ``|`` whose operands are compared by implication (pairwise:
+the cost is quadratic in the chain, and a maze's 99 walls gain nothing)."""
 _UNTIL_UNDER = frozenset({(Op.G, Op.U), (Op.G, Op.W), (Op.F, Op.R), (Op.F, Op.M)})
 
 
@@ -158,19 +161,22 @@ def _binary(op: Op, a: Formula, b: Formula) -> Formula:
 
 def _boolean(op: Op, parts: list[Formula]) -> Formula:
     """A chain of ``op`` over ``parts`` without the operands another one makes redundant:
-    in a disjunction one that implies another, in a conjunction one implied by another."""
+    in a disjunction one that implies another, in a conjunction one implied by another
+    (in chains of at most :data:`MAX_OPERANDS`)."""
+    flat = [q for p in parts for q in (_chain(p) if p.op is op else [p])]
+    if len(flat) > MAX_OPERANDS:
+        return _join(op, flat)
     kept: list[Formula] = []
-    for p in parts:
-        for q in _chain(p) if p.op is op else [p]:
-            if op is Op.OR:
-                if any(implies(q, k) for k in kept):
-                    continue
-                kept = [k for k in kept if not implies(k, q)]
-            else:
-                if any(implies(k, q) for k in kept):
-                    continue
-                kept = [k for k in kept if not implies(q, k)]
-            kept.append(q)
+    for q in flat:
+        if op is Op.OR:
+            if any(implies(q, k) for k in kept):
+                continue
+            kept = [k for k in kept if not implies(k, q)]
+        else:
+            if any(implies(k, q) for k in kept):
+                continue
+            kept = [k for k in kept if not implies(q, k)]
+        kept.append(q)
     return _join(op, kept)
 
 
