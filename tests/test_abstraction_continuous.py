@@ -367,3 +367,23 @@ def test_exact_affine_flow_agrees_with_fine_rk4():
     for u in inputs:
         rk4 = dataclasses.replace(model, affine=None, substeps=FINE).step(x, u)
         assert np.allclose(model.step(x, u), rk4, rtol=0, atol=1e-12)
+
+
+def test_grid_positions_per_column_equal_numpy_broadcasting():
+    """to_cells and centre work a column at a time; on any shape they give what the
+    broadcasting formula gives (points of the grid's dimension, other last axes too)."""
+    rng = np.random.default_rng(5)
+    for grid in (Grid((0.0,), (3.0,), (1.0,)), Grid((0.0, -1.0), (2.0, 1.0), (0.5, 1.0))):
+        edge, eta, lower = grid.edge, np.asarray(grid.eta), np.asarray(grid.lower)
+        for shape in ((grid.dim,), (4, grid.dim), (2, 3, grid.dim), (3,), (3, 1), ()):
+            points = rng.normal(size=shape) * 3
+            index = rng.integers(-2, 5, size=shape)
+            try:
+                cells, centres = (points - edge) / eta, lower + index * eta
+            except ValueError:  # shapes that do not broadcast are refused
+                for method, arg in ((grid.to_cells, points), (grid.centre, index)):
+                    with pytest.raises(ValueError):
+                        method(arg)
+                continue
+            assert np.array_equal(grid.to_cells(points), cells)
+            assert np.array_equal(grid.centre(index), centres)
