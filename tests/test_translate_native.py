@@ -239,7 +239,7 @@ def test_explore_rows_equal_label_minterms():
         aps = tuple(sorted(f.atoms()))
         if not aps or not is_safety_cosafety_combination(g):
             continue
-        s = explore(g, aps, new_manager(aps))
+        s = explore(g, aps, new_manager(aps), 50_000)
         names = sorted(aps)
         assert s.rows is not None, f
         for out, row in zip(s.edges, s.rows, strict=True):
@@ -269,8 +269,100 @@ def test_quotient_flags_equal_the_lasso_test():
         if not is_safety_cosafety_combination(g):
             continue
         labels = new_manager(aps)
-        s = explore(g, aps, labels)
+        s = explore(g, aps, labels, 50_000)
         first = weak_flags(s, g, labels)
         quotient, block = minimize_blocks(s, first)
         assert quotient_flags(s, first, quotient, block) == weak_flags(quotient, g, labels), f
         done += 1
+
+
+def _distinct_pairs(s, flags):
+    """The oracle for `minimize_blocks`: p, q accept different languages iff from (p, q)
+    the product of the weak structure with itself reaches a pair that lies on a product
+    cycle and whose components have different flags (every product cycle stays inside one
+    SCC of each component). Quadratic, so only for small structures."""
+    from mas_bdd.automata.digraph import cyclic, sccs
+
+    n = len(s.edges)
+    pairs = [(p, q) for p in range(n) for q in range(n)]
+    number = {pair: k for k, pair in enumerate(pairs)}
+    after = [[number[(dp, dq)] for dp, lp in s.edges[p].items()
+              for dq, lq in s.edges[q].items() if lp & lq != lp.bdd.false]
+             for p, q in pairs]
+    bad = set()
+    for comp in sccs(after):
+        p, q = pairs[comp[0]]
+        if flags[p] != flags[q] and cyclic(after, comp):
+            bad.update(comp)
+    before = [[] for _ in pairs]
+    for k, out in enumerate(after):
+        for d in out:
+            before[d].append(k)
+    pending = list(bad)
+    while pending:
+        for k in before[pending.pop()]:
+            if k not in bad:
+                bad.add(k)
+                pending.append(k)
+    return {pairs[k] for k in bad}
+
+
+@pytest.mark.parametrize("with_rows", [True, False])
+def test_minimize_merges_exactly_the_language_equivalent_states(with_rows):
+    """`minimize_blocks` (Löding's colouring and Moore's refinement, on per-letter rows or
+    on labels) puts two states in one class iff the product oracle finds no word that
+    tells them apart, on the progression structures of random fragment formulas."""
+    from mas_bdd.automata import new_manager
+    from mas_bdd.ltl import nnf, simplify
+    from mas_bdd.translate.minimize import minimize_blocks
+    from mas_bdd.translate.progression import explore
+    from mas_bdd.translate.weak import weak_flags
+
+    rng = random.Random(fresh(1603 + with_rows))
+    done = merged = 0
+    while done < 150:
+        f = random_formula(rng, rng.randint(3, 16), ("a", "b", "c"))
+        g = simplify(nnf(f))
+        aps = tuple(sorted(f.atoms()))
+        if not aps or not is_safety_cosafety_combination(g):
+            continue
+        labels = new_manager(aps)
+        s = explore(g, aps, labels, 50_000)
+        if not with_rows:
+            s = replace(s, rows=None)
+        flags = weak_flags(s, g, labels)
+        _, block = minimize_blocks(s, flags)
+        distinct = _distinct_pairs(s, flags)
+        n = len(s.edges)
+        for p in range(n):
+            for q in range(n):
+                assert (block[p] == block[q]) == ((p, q) not in distinct), (f, p, q)
+        merged += len(set(block)) < n
+        done += 1
+    assert merged > 10  # the structures are not all minimal already
+
+
+def test_exponential_obligations_are_refused_by_their_state_count():
+    """`(o1 & X p1) | … | (on & X pn)` needs 2^n + 2 states: beyond MAX_STATES a
+    TranslationError names the limit (it used to run until memory ran out)."""
+    from mas_bdd.translate.dpa import MAX_STATES
+
+    text = " | ".join(f"(o{i} & X p{i})" for i in range(10))
+    assert translate(text).num_states == 2**10 + 2
+    wide = " | ".join(f"(o{i} & X p{i})" for i in range(17))  # 131,074 states
+    with pytest.raises(TranslationError, match=f"more than {MAX_STATES:,} states"):
+        translate(wide)
+
+
+def test_scratch_bdds_beyond_their_cap_are_a_translation_error(monkeypatch):
+    """A formula whose obligations are exponential BDDs (here the successor of the
+    initial state, with letters above obligations) fails at the scratch managers' cap with
+    a TranslationError, not by taking the machine's memory."""
+    from mas_bdd.automata import BACKEND, bdd
+
+    if BACKEND != "dd.cudd":
+        pytest.skip("the cap is CUDD's")
+    monkeypatch.setattr(bdd, "SCRATCH_MEMORY", 2**25)
+    text = " | ".join(f"(o{i} & X p{i})" for i in range(40))
+    with pytest.raises(TranslationError, match="outgrew the 32 MiB"):
+        translate(text)

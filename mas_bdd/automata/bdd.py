@@ -13,7 +13,7 @@ _backend = cudd if cudd is not None else autoref  # dd's pure-Python BDD without
 _OPTIONS: dict[str, int] = (
     {"memory_estimate": 2**24, "initial_cache_size": 2**12} if cudd is not None else {})
 
-__all__ = ["BACKEND", "label_cubes", "new_manager"]
+__all__ = ["BACKEND", "SCRATCH_MEMORY", "label_cubes", "new_manager", "outgrew"]
 
 BACKEND: str = _backend.__name__
 """Module name of the dd backend in use (`dd.cudd` or `dd.autoref`)."""
@@ -22,18 +22,33 @@ BACKEND: str = _backend.__name__
 _SCRATCH: dict[str, int] = (
     {"memory_estimate": 2**22, "initial_cache_size": 2**10} if cudd is not None else {})
 
+SCRATCH_MEMORY = 2**30
+"""Bytes a scratch manager may take (CUDD only): an operation beyond it fails (`outgrew`)
+instead of taking the machine's memory (the obligations of some formulas are exponential
+BDDs)."""
+
 
 def new_manager(variables: Iterable[str] = (), scratch: bool = False) -> Any:
     """A fresh BDD manager with `variables` declared in this order, without reordering.
 
     `scratch`: a short-lived working manager (the translator's obligations), sized
-    smaller, which makes it ~4x cheaper to create with CUDD (0.08 against 0.33 ms)."""
+    smaller, which makes it ~4x cheaper to create with CUDD (0.08 against 0.33 ms), and
+    capped at `SCRATCH_MEMORY`."""
     bdd = _backend.BDD(**(_SCRATCH if scratch else _OPTIONS))
     bdd.configure(reordering=False)
+    if scratch and cudd is not None:
+        bdd.configure(max_memory=SCRATCH_MEMORY)
     names = list(variables)
     if names:
         bdd.declare(*names)
     return bdd
+
+
+def outgrew(error: Exception) -> bool:
+    """Whether `error` is a CUDD operation that failed for want of memory: dd.cudd reports
+    CUDD's NULL result as a ValueError naming the NULL node (with a cap, `SCRATCH_MEMORY`,
+    that is the cap reached)."""
+    return cudd is not None and type(error) is ValueError and "NULL" in str(error)
 
 
 def label_cubes(bdd: Any, u: Any) -> list[dict[str, bool]]:

@@ -1,15 +1,26 @@
 """Merge the language-equivalent states of a deterministic weak structure.
 
-Every cycle of the product of a weak automaton with itself stays inside one SCC of each
-component, so two states p, q accept different languages iff from (p, q) the product reaches
-a pair that lies on a product cycle and whose components have different acceptance. States
-on no cycle have no acceptance of their own, which is why this is finer than Moore's
-refinement on fixed flags: a transient state merges with any state of the same language.
+After Löding ("Efficient minimization of deterministic weak ω-automata", IPL 2001): give
+each state a colour that tells acceptance and that language-equivalent states share, then
+refine by Moore's algorithm with the colours as the output. The coarsest congruence that
+keeps the colours contains language equivalence (which is a congruence and keeps them),
+and states it merges see equal colour sequences on every word, so equal acceptance: the
+classes are exactly the language-equivalence classes.
+
+The colours (`_colours`) never increase along a transition, are even on accepting and
+odd on rejecting cyclic SCCs, and are the least such, from the bottom SCCs up. A state's
+colour is then the greatest colour of an alternating chain of cycles it reaches (cycles
+one below the other whose acceptance alternates, coloured from the last one up). Chains
+carry over between language-equivalent states (read the words that loop through them
+from the other state), and two such states on cycles lie in SCCs of equal acceptance
+(else one of them would reach a longer chain), so they get one colour. States on no cycle
+have no acceptance of their own, which is why plain Moore refinement on the flags would be
+finer: a transient state merges with any state of the same language.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from ..automata.digraph import cyclic, sccs
@@ -19,52 +30,65 @@ __all__ = ["minimize_blocks", "quotient_flags"]
 
 
 def minimize_blocks(s: Structure, flags: Sequence[bool]) -> tuple[Structure, list[int]]:
-    """`minimize`, and the class (state of the quotient) of each state of s."""
-    n = len(s.edges)
+    """The quotient of s by language equivalence, and the class (state of the quotient) of
+    each state of s (see the module). Linear in the edges per round of refinement; the
+    comparison of all pairs of states it replaces was quadratic (3.8 s at 514 states)."""
+    colour = _colours(s, flags)
     rows = s.rows  # `explore` read them off its split, for up to 256 letters
-    after: dict[tuple[int, int], set[tuple[int, int]]] = {}  # the pairs' product graph
-    for p in range(n):
-        for q in range(p + 1, n):
-            if rows is not None:  # per letter: cheaper than intersecting every two labels
-                steps = set(zip(rows[p], rows[q], strict=True))
-            else:
-                steps = {(dp, dq) for dp, lp in s.edges[p].items()
-                         for dq, lq in s.edges[q].items() if lp & lq != lp.bdd.false}
-            after[(p, q)] = {(dp, dq) if dp < dq else (dq, dp) for dp, dq in steps if dp != dq}
-    number = {pair: k for k, pair in enumerate(after)}
-    graph = [[number[d] for d in after[pair]] for pair in after]
-    pairs = list(after)
-    bad = set()
-    for comp in sccs(graph, range(len(graph))):
-        p, q = pairs[comp[0]]
-        if flags[p] != flags[q] and cyclic(graph, comp):
-            bad.update(pairs[k] for k in comp)
-    before: dict[tuple[int, int], list[tuple[int, int]]] = {}
-    for pair, successors in after.items():
-        for d in successors:
-            before.setdefault(d, []).append(pair)
-    distinct, pending = set(bad), list(bad)
-    while pending:  # every pair that can reach a distinguishing cycle
-        for pred in before.get(pending.pop(), ()):
-            if pred not in distinct:
-                distinct.add(pred)
-                pending.append(pred)
-    block: list[int] = []
-    first: list[int] = []
-    for q in range(n):
-        same = next((b for b, r in enumerate(first) if (r, q) not in distinct), None)
-        if same is None:
-            same = len(first)
-            first.append(q)
-        block.append(same)
-    edges = []
-    for r in first:
-        out: dict[int, Any] = {}
-        for dst, label in s.edges[r].items():
-            d = block[dst]
-            out[d] = out[d] | label if d in out else label
-        edges.append(out)
+    block = _number(colour)
+    count = max(block) + 1
+    while True:
+        at = block.__getitem__
+        if rows is not None:
+            keys: list[Any] = [(at(q), *map(at, rows[q])) for q in range(len(block))]
+        else:
+            keys = [(at(q), frozenset(_joined(out, at).items())) for q, out in enumerate(s.edges)]
+        block = _number(keys)
+        if max(block) + 1 == count:
+            break
+        count = max(block) + 1
+    first = [0] * count
+    for q in reversed(range(len(block))):
+        first[block[q]] = q
+    edges = [_joined(s.edges[r], block.__getitem__) for r in first]
     return Structure(edges, [s.names[r] for r in first]), block
+
+
+def _colours(s: Structure, flags: Sequence[bool]) -> list[int]:
+    """Per state: a colour that never increases along a transition, even on accepting and
+    odd on rejecting cyclic SCCs (so a run accepts iff the colour it ends with is even),
+    the least such (see the module): a cyclic SCC takes the least colour of its parity at
+    or above its successors' colours, a state on no cycle the greatest of its
+    successors'."""
+    succ = [list(out) for out in s.edges]
+    colour = [0] * len(succ)
+    for comp in sccs(succ, range(len(succ))):  # successors' components first
+        inside = set(comp)
+        above = max((colour[d] for q in comp for d in succ[q] if d not in inside), default=-1)
+        if cyclic(succ, comp):
+            parity = 0 if flags[comp[0]] else 1
+            value = max(above, 0) + (max(above, 0) - parity) % 2
+        else:
+            value = above
+        for q in comp:
+            colour[q] = value
+    return colour
+
+
+def _joined(out: dict[int, Any], at: Callable[[int], int]) -> dict[int, Any]:
+    """The edges `out` (destination -> label) with destinations replaced by their blocks
+    and the labels of one block joined."""
+    joined: dict[int, Any] = {}
+    for d, label in out.items():
+        b = at(d)
+        joined[b] = joined[b] | label if b in joined else label
+    return joined
+
+
+def _number(keys: Sequence[Any]) -> list[int]:
+    """Each key's block: 0, 1, 2, … in order of first occurrence."""
+    ids: dict[Any, int] = {}
+    return [ids.setdefault(k, len(ids)) for k in keys]
 
 
 def quotient_flags(s: Structure, flags: Sequence[bool], quotient: Structure,

@@ -10,8 +10,9 @@ which deterministic weak automata recognise (see `weak` for why one lasso decide
 
 Steps: `progression.explore` builds the deterministic complete structure (states are
 obligations up to propositional equivalence), `weak.weak_flags` decides each SCC,
-`minimize.minimize_blocks` merges language-equivalent states, and the SCCs of the quotient are
-decided again (`minimize.quotient_flags`, from the flags of the states merged).
+`minimize.minimize_blocks` merges language-equivalent states (Löding's colouring and
+Moore's refinement), and the SCCs of the quotient are decided again
+(`minimize.quotient_flags`, from the flags of the states merged).
 Acceptance is Büchi with mark 0 on the states of accepting SCCs, or ALL when the language
 is universal (one accepting state). States `true` and `false`, when reachable,
 are kept as explicit accepting and rejecting sinks.
@@ -23,10 +24,10 @@ import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-from ..automata import Acceptance, Automaton, new_manager
+from ..automata import Acceptance, Automaton, bdd, new_manager
 from ..ltl import Formula, balance, height, is_safety_cosafety_combination, nnf, simplify
 from ..ltl.reduce import reduce
-from .dpa import translate_dpa
+from .dpa import MAX_STATES, translate_dpa
 from .errors import TranslationError
 from .minimize import minimize_blocks, quotient_flags
 from .progression import explore
@@ -55,7 +56,8 @@ def translate_native(f: Formula, transition_based: bool = False) -> Automaton:
 
     Chains of `&` and `|` are first regrouped (`balance`), and the interpreter's recursion
     limit is raised for the call as far as the formula's height needs (bounded operators
-    such as `X[1000]` expand into deep nests); TranslationError beyond `MAX_HEIGHT`.
+    such as `X[1000]` expand into deep nests); TranslationError beyond `MAX_HEIGHT`, beyond
+    `MAX_STATES` states and when the working BDDs outgrow `SCRATCH_MEMORY`.
     """
     f = balance(f)
     levels = height(f)
@@ -63,7 +65,14 @@ def translate_native(f: Formula, transition_based: bool = False) -> Automaton:
         raise TranslationError(f"the formula is {levels} levels deep, and the translator "
                                f"takes at most {MAX_HEIGHT}")
     with _recursion_room(levels):
-        return _translate(f, transition_based)
+        try:
+            return _translate(f, transition_based)
+        except ValueError as e:
+            if not bdd.outgrew(e):
+                raise
+            raise TranslationError(
+                f"the translator's BDDs outgrew the {bdd.SCRATCH_MEMORY // 2**20:,} MiB a "
+                "working manager may take (the formula's obligations are too large)") from e
 
 
 @contextmanager
@@ -86,7 +95,7 @@ def _translate(f: Formula, transition_based: bool) -> Automaton:
     if not is_safety_cosafety_combination(g):
         return translate_dpa(f, transition_based=transition_based)
     labels = new_manager(aps)
-    structure = explore(g, aps, labels)
+    structure = explore(g, aps, labels, MAX_STATES)
     first = weak_flags(structure, g, labels)
     quotient, block = minimize_blocks(structure, first)
     flags = quotient_flags(structure, first, quotient, block)

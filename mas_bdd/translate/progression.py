@@ -23,6 +23,7 @@ from typing import Any
 
 from ..automata import new_manager
 from ..ltl import FALSE, TRUE, Formula, Op, conj, disj, neg, simplify
+from .errors import TranslationError
 
 __all__ = ["Structure", "explore"]
 
@@ -125,10 +126,12 @@ class _Progression:
         return simplify(disj(conj(atom, high), conj(neg(atom), low)))
 
 
-def explore(f: Formula, aps: Sequence[str], labels: Any) -> Structure:
+def explore(f: Formula, aps: Sequence[str], labels: Any, max_states: int) -> Structure:
     """The reachable progression states of the NNF formula f, with edges labelled in `labels`.
 
     `labels` is a BDD manager declaring the variables `aps` (which must cover f's atoms).
+    TranslationError beyond `max_states` states: some formulas need exponentially many
+    (`(o1 & X p1) | … | (on & X pn)` remembers which o_i held: 2^n + 2 states).
     """
     prog = _Progression(aps)
     ap_of = {v: p for p, v in prog.letter.items()}
@@ -155,6 +158,9 @@ def explore(f: Formula, aps: Sequence[str], labels: Any) -> Structure:
             letter_var = None if u in (true, false) else u.var
             if letter_var not in ap_of:
                 if u not in index:
+                    if len(states) == max_states:
+                        raise TranslationError(
+                            f"the automaton has more than {max_states:,} states")
                     index[u] = len(states)
                     states.append(u)
                 dst = index[u]
