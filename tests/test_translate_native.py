@@ -366,3 +366,26 @@ def test_scratch_bdds_beyond_their_cap_are_a_translation_error(monkeypatch):
     text = " | ".join(f"(o{i} & X p{i})" for i in range(40))
     with pytest.raises(TranslationError, match="outgrew the 32 MiB"):
         translate(text)
+
+
+def test_automata_do_not_depend_on_the_interpreters_hashing():
+    """The same formula gives the same HOA text (states, labels and names) in interpreters
+    with different string hashing (`PYTHONHASHSEED`): walking BDD supports in set order
+    used to declare the obligations' variables, and so name the states, differently."""
+    import os
+    import subprocess
+    import sys
+
+    formulas = ["G F G c <-> F(!b & c M (F d -> a))", "X !X((d M b) M !d -> c M F X a)",
+                "a | X(F d R !(d | b) | G X X b)", "G(a -> F b) & F G (c | X d)"]
+    code = ("import sys\nfrom mas_bdd.automata import to_hoa\n"
+            "from mas_bdd.translate import translate\n"
+            "for t in sys.argv[1:]:\n"
+            "    print(to_hoa(translate(t)), to_hoa(translate(t, transition_based=True)))\n")
+    outputs = set()
+    for seed in ("1", "2", "3"):
+        env = {**os.environ, "PYTHONHASHSEED": seed}
+        out = subprocess.run([sys.executable, "-c", code, *formulas], env=env, check=True,
+                             capture_output=True, text=True).stdout
+        outputs.add(out)
+    assert len(outputs) == 1

@@ -156,12 +156,18 @@ class AfEngine:
             return False
         return self.implies(self.encode(fu.args[0]), self.encode(fv.args[0]))
 
+    def _support(self, u: Any) -> list[str]:
+        """The variables u depends on, in the manager's order: walked in set order, the
+        variables declared on the way, and so the states' names, would depend on the
+        interpreter's string hashing, which changes from run to run."""
+        return sorted(self.mgr.support(u), key=self.mgr.level_of_var)
+
     def polarities(self, u: Any) -> dict[str, tuple[bool, bool]]:
         """Per variable of u: whether u depends on it positively, and negatively."""
         got = self._polarity.get(u)
         if got is None:
             got = {}
-            for v in self.mgr.support(u):
+            for v in self._support(u):
                 hi, lo = self.mgr.let({v: True}, u), self.mgr.let({v: False}, u)
                 got[v] = (hi & ~lo != self.false, lo & ~hi != self.false)
             self._polarity[u] = got
@@ -263,7 +269,7 @@ class AfEngine:
         if got is None and ~u in self._rows:  # af commutes with negation
             got = self._rows[u] = [~r for r in self._rows[~u]]
         if got is None:
-            support = self.mgr.support(u)
+            support = self._support(u)
             w = self.mgr.let({v: self.af_symbolic(self.atom_of[v]) for v in support}, u
                              ) if support else u
             got = [w] * len(self.letters)

@@ -103,7 +103,9 @@ class _Progression:
 
     def step(self, state: Any) -> Any:
         """The state after a symbolic letter: a BDD over letter and state variables."""
-        subst = {v: self.progress(self.atom_of[v]) for v in self.mgr.support(state)}
+        # in level order, so that variables are declared in an order independent of hashing
+        support = sorted(self.mgr.support(state), key=self.mgr.level_of_var)
+        subst = {v: self.progress(self.atom_of[v]) for v in support}
         return self.mgr.let(subst, state) if subst else state
 
     def to_formula(self, u: Any) -> Formula:
