@@ -775,6 +775,8 @@ def test_random_transition_based_automata_against_an_oracle(seed):
         aut = from_hoa(text)
         split = aut.state_based()  # uniform states keep their marks, the others split
         assert aut.is_deterministic() and split.is_deterministic()
+        if acc.kind.value.startswith("parity"):  # one colour per state, for games
+            assert all(len(m) <= 1 for m in split.marks), text
         split_all = sum(len({(d, m) for d, m in out.values()}) for out in edges) + 1
         assert split.num_states <= split_all
         for _ in range(30):

@@ -13,9 +13,13 @@ transition-based Büchi and co-Büchi automata.  On each:
   and its explicit closed loop stays there and accepts on every path: no cycle of bad
   transitions (Büchi), no cycle through a bad transition (co-Büchi).
 
-Then whole one-agent runs on the shipped specs: the same cells won as with state-based
-automata, and the independent verifier (which reads the state-based automaton) accepts
-the controller.
+Parity games on edges (3 or 4 colours) against Zielonka's recursion on the explicit
+game graph and the state-based parity game on the split automaton, their controller by
+its explicit closed loop (no cycle of odd least colour).
+
+Then whole one-agent runs on the shipped specs and on parity tasks: the same cells won
+as with state-based automata, and the independent verifier (which reads the
+state-based automaton) accepts the controller.
 """
 
 from __future__ import annotations
@@ -206,7 +210,9 @@ def test_edge_games_match_explicit_and_state_based(seed, buchi_kind, determinist
     split = aut.state_based()
     (q,) = ctx.declare_block([("q", split.num_states)])
     prod = ProductAgent.build(model, aut, q, atoms)
-    assert prod.edges is not None and prod.edges.buchi == buchi_kind
+    assert prod.edges is not None
+    used = {c for c, e in enumerate(prod.edges.colours) if e != ctx.false}
+    assert used <= ({0, 1} if buchi_kind else {1, 2})  # the cells' letters may miss one
     edged = prod.edges.product
     # the edge game on the automaton itself, against the explicit solver
     edge_game = Game(ctx, [edged.player()], [model.admissible])
@@ -284,15 +290,196 @@ def won_cells(result) -> int:
     return ctx.count(won, list(agent.model.x))
 
 
-def test_for_games_keeps_edges_only_for_one_colour_pair():
-    """Büchi and co-Büchi edges are kept where splitting adds states; a weak automaton
-    (no split) and parity automata of three colours or more are split."""
+def test_for_games_keeps_edges_where_splitting_adds_states():
+    """Büchi, co-Büchi and parity edges are kept where splitting adds states; a weak
+    automaton (no split) is split, and so is every automaton without ``edges``."""
     from mas_bdd.translate import translate
 
-    for text, kept in [("GF a & GF b", True), ("FG a", True), ("FG a | FG b", True),
-                       ("G(a -> F b)", True), ("F a & G !b", False),
-                       ("GF a -> GF b", False), ("(GF a & FG b) | (GF c & FG d)", False)]:
+    for text in ["GF a & GF b", "FG a", "FG a | FG b", "G(a -> F b)", "F a & G !b",
+                 "GF a -> GF b", "(GF a & FG b) | (GF c & FG d)", "G F a & F G b"]:
         tb = translate(text, transition_based=True)
         aut = for_games(tb, edges=True)
-        assert aut.transition_based == kept, text
+        smaller = tb.transition_based and tb.state_based().num_states > tb.num_states
+        assert aut.transition_based == smaller, text
         assert not for_games(tb).transition_based
+    kept = for_games(translate("(GF a & FG b) | (GF c & FG d)", transition_based=True),
+                     edges=True)
+    assert kept.transition_based and kept.acceptance.kind in (
+        AcceptanceKind.PARITY_MIN_EVEN, AcceptanceKind.PARITY_MIN_ODD)
+
+
+def random_parity_automaton(rng: random.Random) -> Automaton:
+    """A deterministic complete min-even parity automaton over p, r with one colour of
+    0..d-1 (d = 3 or 4) on each edge, all of them used."""
+    bdd = new_manager(APS)
+    n, d = rng.randint(1, 4), rng.randint(3, 4)
+    # uneven weights, and some states sinks of one colour, so that many games are lost
+    # in part
+    weights = [rng.uniform(0.1, 1) for _ in range(d)]
+    while True:
+        edges, marks = [], []
+        for q in range(n):
+            by: dict[tuple[int, int], object] = {}
+            sink = rng.randrange(d) if n > 1 and rng.random() < 0.3 else None
+            for lt in LETTERS:
+                if sink is not None:
+                    key = (q, sink)
+                else:
+                    key = (q if rng.random() < 0.3 else rng.randrange(n),
+                           rng.choices(range(d), weights)[0])
+                by[key] = by.get(key, bdd.false) | bdd.cube(lt)
+            edges.append([(label, dst) for (dst, _), label in by.items()])
+            marks.append([frozenset({c}) for (_, c) in by])
+        if {m for out in marks for m in out} == {frozenset({c}) for c in range(d)}:
+            return Automaton(APS, bdd, n, 0, edges,
+                             Acceptance(AcceptanceKind.PARITY_MIN_EVEN, d), edge_marks=marks)
+
+
+def explicit_parity(states, allowed, succ, safe) -> set:
+    """The controller's winning states of the explicit product (``succ[(s, k)]``: the
+    pairs (successor, colour)), by Zielonka's recursion on the game graph with a node
+    per state (controller), per (state, input) (adversary) and per (state, input,
+    successor, colour) (coloured, one successor); an unsafe or stuck state loses."""
+    lose = ("lose",)
+    owner, out, prio = {lose: 0}, {lose: [lose]}, {lose: 1}
+    top = 1 + max(c for v in succ.values() for _, c in v)
+    for s in states:
+        owner[s], prio[s] = 0, top
+        out[s] = [(s, k) for k in allowed[s]] if s in safe and allowed[s] else [lose]
+        for k in allowed[s]:
+            owner[(s, k)], prio[(s, k)] = 1, top
+            out[(s, k)] = []
+            for t, c in succ[(s, k)]:
+                e = (s, k, t, c)
+                owner[e], prio[e], out[e] = 0, c, [t]
+                out[(s, k)].append(e)
+
+    def attractor(player, target, nodes):
+        a = set(target)
+        changed = True
+        while changed:
+            changed = False
+            for v in nodes - a:
+                inside = [w for w in out[v] if w in nodes]
+                if (any(w in a for w in inside) if owner[v] == player
+                        else all(w in a for w in inside)):
+                    a.add(v)
+                    changed = True
+        return a
+
+    def solve(nodes):
+        if not nodes:
+            return set(), set()
+        p = min(prio[v] for v in nodes)
+        i = p % 2
+        a = attractor(i, {v for v in nodes if prio[v] == p}, nodes)
+        w = solve(nodes - a)
+        if not w[1 - i]:
+            return (nodes, set()) if i == 0 else (set(), nodes)
+        b = attractor(1 - i, w[1 - i], nodes)
+        w2 = list(solve(nodes - b))
+        w2[1 - i] = w2[1 - i] | b
+        return w2[0], w2[1]
+
+    won, _ = solve(set(owner))
+    return {s for s in states if s in won}
+
+
+def check_parity_loop(ctrl, state_vars, allowed, succ, winning):
+    """Inputs admissible, domain = winning, the closed loop stays inside, and no cycle of
+    it has an odd least colour: no transition of odd colour c returns to its source
+    through transitions of colour c or more."""
+    loop = nx.MultiDiGraph()
+    for s in winning:
+        inputs = [k for (k,) in ctrl.allowed_inputs(dict(zip(state_vars, s, strict=True)))]
+        assert inputs and set(inputs) <= set(allowed[s]), s
+        for k in inputs:
+            for t, c in succ[(s, k)]:
+                assert t in winning, (s, k, t)
+                loop.add_edge(s, t, colour=c)
+    for c in {c for _, _, c in loop.edges(data="colour")}:
+        if c % 2 == 1:
+            high = nx.DiGraph([(s, t) for s, t, d in loop.edges(data="colour") if d >= c])
+            for s, t, d in loop.edges(data="colour"):
+                assert d != c or not nx.has_path(high, t, s), (s, t, c)
+
+
+@pytest.mark.parametrize("deterministic", [False, True])
+@pytest.mark.parametrize("seed", range(60))
+def test_edge_parity_matches_zielonka_and_the_split_automaton(seed, deterministic):
+    """Parity games on edges (3 or 4 colours, some states unsafe in half the cases)
+    against Zielonka's recursion on the explicit product, against the state-based parity
+    game on the split automaton, and by the explicit closed loop of their controller."""
+    from mas_bdd.synthesis.edge_games import edge_parity
+    from mas_bdd.synthesis.parity import solve_parity
+
+    rng = random.Random(fresh(f"edge parity {seed} {deterministic}"))
+    aut = random_parity_automaton(rng)
+    ctx, grid, model, masks, atoms = random_model(rng, deterministic)
+    split = aut.state_based()
+    (q,) = ctx.declare_block([("q", split.num_states)])
+    prod = ProductAgent.build(model, aut, q, atoms)
+    view = prod.edges
+    assert view is not None
+    edged = view.product
+    cells = list(itertools.product(*(range(n) for n in grid.shape)))
+    unsafe = set(rng.sample(cells, 2)) if seed % 2 else set()
+    safe_cells = ctx.false
+    for cell in cells:
+        if cell not in unsafe:
+            safe_cells |= ctx.eq(model.x[0], cell[0]) & ctx.eq(model.x[1], cell[1])
+    edge_game = Game(ctx, [edged.player()], [model.admissible])
+    ctrl = edge_parity(edge_game, view.colours, safe_cells)
+    # the explicit product, each transition with the colour its letter's edge has
+    states = [(*c, s) for c in cells for s in range(aut.num_states)]
+    colours = edge_colours_of(aut)
+    succ: dict = {}
+    for t in ctx.values(model.transitions, [*model.x, model.u, *model.x_post]):
+        cell, k, nxt = t[:2], t[2], t[3:]
+        for s in range(aut.num_states):
+            for lt in letters_at(masks, nxt):
+                i = next(i for i, (label, _) in enumerate(aut.edges[s])
+                         if aut.bdd.let(lt, label) == aut.bdd.true)
+                succ.setdefault(((*cell, s), k), set()).add(
+                    ((*nxt, aut.edges[s][i][1]), colours[s][i]))
+    allowed = {s: sorted(k for (s2, k) in succ if s2 == s) for s in states}
+    safe = {s for s in states if s[:2] not in unsafe}
+    expected = explicit_parity(states, allowed, succ, safe)
+    assert set(ctx.values(ctrl.winning, list(edged.state))) == expected
+    check_parity_loop(ctrl, edged.state, allowed, succ, expected)
+    # carried over to the split automaton: the state-based parity game's region
+    game = Game(ctx, [prod.player()], [model.admissible])
+    state_colour = split.min_even_colours()
+    priority = [ctx.in_set(q, [s for s, c in enumerate(state_colour) if c == k])
+                for k in range(max(state_colour) + 1)]
+    want = solve_parity(game, priority, safe_cells).winning
+    lifted = ctx.and_exists(ctrl.winning, view.origin, [edged.q])
+    assert lifted == want
+
+
+def edge_colours_of(aut: Automaton) -> list[list[int]]:
+    """The generator's own colour of each edge (min-even: the mark)."""
+    return [[min(m) for m in out] for out in aut.edge_marks]
+
+
+@pytest.mark.parametrize("task", [
+    "((G F a & F G !b) | (G F b & F G !a)) & G !(obs1 | obs2)",
+    "(G F a -> G F b) & G !(obs1 | obs2) & F G !obs2",
+])
+def test_one_agent_parity_task_on_edges(task):
+    """A parity task (three colours) of one agent: the proposed run plays the parity game
+    on the edges of the transition-based automaton (2 or 3 states against 4 to 7 split),
+    wins the same cells as the monolithic run on the state-based automaton, and its
+    controller verifies."""
+    problem = load_spec(SPECS / "patrol-1-agent.toml")
+    (agent,) = problem.agents
+    given = dataclasses.replace(problem, agents=(dataclasses.replace(agent, formula=task),))
+    run = synthesize(given)
+    edges = run.agents[0].edges
+    assert edges is not None
+    assert sum(e != run.ctx.false for e in edges.colours) >= 3
+    base = synthesize(given, method="monolithic")
+    assert base.agents[0].edges is None
+    assert run.realizable == base.realizable
+    assert won_cells(run) == won_cells(base) > 0
+    assert verify(run).verified

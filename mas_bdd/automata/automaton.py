@@ -11,6 +11,12 @@ from .digraph import never_returns, sccs
 
 __all__ = ["Automaton", "Letter"]
 
+# the mark of a set that decides a parity condition: seeing the set's marks at once is
+# seeing its least (min parity) or greatest (max parity) one, for the least or greatest
+# mark seen infinitely often
+_DECIDING_MARK = {AcceptanceKind.PARITY_MIN_EVEN: min, AcceptanceKind.PARITY_MIN_ODD: min,
+                  AcceptanceKind.PARITY_MAX_EVEN: max, AcceptanceKind.PARITY_MAX_ODD: max}
+
 Letter = Mapping[str, bool] | Set[str]
 """A letter: a valuation of the atoms, or the set of atoms that are true."""
 
@@ -117,8 +123,10 @@ class Automaton:
         the edges of the other states put their marks on the state they enter, which is
         split by them (state (q, M) carries M, and q's own marks if it has them; the
         initial state enters with none). Only split states reachable from the initial one
-        are kept. A mark then recurs on a run iff an edge carrying it does. The automaton
-        itself when already state-based."""
+        are kept. A mark then recurs on a run iff an edge carrying it does. Under a
+        parity condition a state given two marks keeps the one that decides, the least
+        (min parity) or the greatest (max parity), so that states carry one colour each.
+        The automaton itself when already state-based."""
         if self.edge_marks is None:
             return self
         uniform = [len(set(ms)) <= 1 for ms in self.edge_marks]
@@ -141,8 +149,12 @@ class Automaton:
             edges.append(out)
             i += 1
         names = None if self.state_names is None else [self.state_names[q] for q, _ in nodes]
-        return Automaton(self.aps, self.bdd, len(nodes), 0, edges, self.acceptance,
-                         [own[q] | m for q, m in nodes], names)
+        marks = [own[q] | m for q, m in nodes]
+        decides = _DECIDING_MARK.get(self.acceptance.kind)
+        if decides is not None:
+            marks = [frozenset({decides(m)}) if len(m) > 1 else m for m in marks]
+        return Automaton(self.aps, self.bdd, len(nodes), 0, edges, self.acceptance, marks,
+                         names)
 
     def edge_based(self) -> Automaton:
         """The same states and language with marks on edges: each edge carries its

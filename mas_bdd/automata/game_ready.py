@@ -7,9 +7,9 @@ most one mark per state (so that it is a parity condition, see
 :meth:`Automaton.min_even_colours`).
 
 Games on edges (:mod:`mas_bdd.synthesis.edge_games`) take a transition-based automaton
-as it is when its edges have one colour pair, Büchi (colours 0, 1) or co-Büchi (1, 2),
-and splitting it would add states; a parity condition of three colours or more is split
-(`Automaton.state_based`), as no game here reads more colours on edges.
+as it is when its edges carry a parity condition (one mark per edge, two colours or
+more: Büchi, co-Büchi or parity) and splitting it would add states; otherwise it is
+split (`Automaton.state_based`).
 """
 
 from __future__ import annotations
@@ -106,15 +106,14 @@ def split_origins(aut: Automaton) -> tuple[Automaton, list[int]]:
 
 
 def _keeps_edges(aut: Automaton) -> bool:
-    """Whether ``aut`` is deterministic, complete and transition-based with one colour
-    pair on its edges (Büchi or co-Büchi), and smaller than its state-based form."""
+    """Whether ``aut`` is deterministic, complete and transition-based with a parity
+    condition of two colours or more on its edges, and smaller than its state-based
+    form."""
     if not aut.transition_based or not aut.is_deterministic() or not aut.is_complete():
         return False
     kind = aut.acceptance.kind
     if kind is AcceptanceKind.GENERALIZED_BUCHI or any(len(m) > 1 for out in aut.edge_marks
                                                         for m in out):
         return False
-    used = {c for out in edge_colours(aut) for c in out}
-    # two colours of different parity: Büchi if the even one is the lesser, else co-Büchi
-    return (len(used) == 2 and (max(used) - min(used)) % 2 == 1
-            and aut.state_based().num_states > aut.num_states)
+    parities = {c % 2 for out in edge_colours(aut) for c in out}
+    return len(parities) == 2 and aut.state_based().num_states > aut.num_states

@@ -10,14 +10,14 @@ possible letters, and the product moves to ``δ(q, ℓ)`` for each of them (the 
 chooses, as the concrete point inside the cell decides).  Where the two predicates agree
 the product is deterministic.
 
-A transition-based automaton (one colour pair, see :func:`~mas_bdd.automata.for_games`)
-gives two products: the state-based one, on ``state_based()`` (what the global step,
-the verifier, the simulation and controller files read), and, as its
-:class:`EdgeView`, the product on the automaton itself, whose acceptance is a set of
-product transitions: the colour of ``(x̂, q) --û--> (x̂', q')`` is that of the edge
-``q --L(x̂')--> q'``, a BDD over ``(q, x', q')`` with no extra state.  Where a cell lets
-several letters take edges of both colours from ``q`` to ``q'``, the odd colour counts:
-the adversary picks the letter, and the states after are the same.
+A transition-based automaton (see :func:`~mas_bdd.automata.for_games`) gives two
+products: the state-based one, on ``state_based()`` (what the global step, the verifier,
+the simulation and controller files read), and, as its :class:`EdgeView`, the product on
+the automaton itself, whose colours are on product transitions: the colour of
+``(x̂, q) --û--> (x̂', q')`` is that of the edge ``q --L(x̂')--> q'``, a BDD over
+``(q, x', q')`` per colour with no extra state.  Where a cell lets several letters take
+edges of different colours from ``q`` to ``q'``, the transition has each of them: the
+adversary picks the letter, and the states after are the same.
 """
 
 from __future__ import annotations
@@ -84,12 +84,14 @@ def good_states(automaton: Any) -> set[int]:
 @dataclass(frozen=True)
 class EdgeView:
     """The task on a transition-based automaton: ``product`` (whose ``accepting`` is over
-    ``(q, x', q')``: the transitions of even colour, see the module) and ``origin``, over
-    the state-based product's ``q`` and this one's: which state each split state is."""
+    ``(q, x', q')``: the transitions of even colour only, see the module), ``origin``,
+    over the state-based product's ``q`` and this one's: which state each split state
+    is, and ``colours[c]``, over ``(q, x', q')``: the transitions that may have colour
+    ``c`` (min-even, colours without a transition left out but for a leading 0)."""
 
     product: ProductAgent
     origin: BDDNode
-    buchi: bool  # the even colour is the lesser (□◇ even), else co-Büchi (◇□ even)
+    colours: tuple[BDDNode, ...]
 
 
 @dataclass
@@ -167,7 +169,7 @@ class ProductAgent:
         cls, model: SymbolicModel, automaton: Any, q: IntVar, atoms: Mapping[str, Atom]
     ) -> ProductAgent:
         """``T(x,u,x') ∧ Δ(q, L(x'), q')`` where Δ is the automaton's edge relation; a
-        transition-based automaton (of one colour pair) gives the product on
+        transition-based automaton (a parity condition on its edges) gives the product on
         ``state_based()`` with the product on itself as its ``edges``, over the automaton
         variable ``<q>e`` (declared here unless the caller put it in its layout)."""
         ctx = model.ctx
@@ -208,17 +210,38 @@ def _edge_view(split: ProductAgent, automaton: Any, origins: list[int],
     """The product on the transition-based ``automaton`` beside ``split``, its product
     on ``state_based()`` (whose states split ``origins``)."""
     ctx, model = split.ctx, split.model
-    colours = edge_colours(automaton)
-    used = {c for out in colours for c in out}
-    if len(used) != 2 or (max(used) - min(used)) % 2 == 0:
-        raise ValueError("games on edges take one colour pair (Büchi or co-Büchi); make the "
-                         "automaton state-based first (for_games or state_based())")
+    colours = _compressed(edge_colours(automaton))
+    if len({c for out in colours for c in out}) < 2:
+        raise ValueError("games on edges need two colours or more; make the automaton "
+                         "state-based first (for_games or state_based())")
     (q,) = ctx.declare_block([(f"{split.q.name}e", automaton.num_states)], reuse=True)
     delta = _edge_relation(ctx, automaton, q, post_atoms)
-    odd = _edge_relation(ctx, automaton, q, post_atoms, lambda s, i: colours[s][i] % 2 == 1)
+    top = max(c for out in colours for c in out)
+    by_colour = tuple(_edge_relation(ctx, automaton, q, post_atoms,
+                                     lambda s, i, c=c: colours[s][i] == c)
+                      for c in range(top + 1))
+    odd = ctx.false
+    for c in range(1, top + 1, 2):
+        odd |= by_colour[c]
     product = ProductAgent(model, automaton, q, split.atoms, model.transitions & delta,
                            delta & ~odd, delta)
     origin = ctx.false
     for s, o in enumerate(origins):
         origin |= ctx.eq(split.q, s) & ctx.eq(q, o)
-    return EdgeView(product, origin, min(used) % 2 == 0)
+    return EdgeView(product, origin, by_colour)
+
+
+def _compressed(colours: list[list[int]]) -> list[list[int]]:
+    """The min-even colours renumbered 0, 1, 2, … (or from 1 when the least is odd)
+    without gaps, each run of used colours of one parity merged into one: the least
+    colour seen infinitely often keeps its parity, and each level of a parity game
+    costs an iteration."""
+    new: dict[int, int] = {}
+    last = None
+    for c in sorted({c for out in colours for c in out}):
+        if last is None:
+            new[c] = c % 2
+        else:
+            new[c] = new[last] + (c - last) % 2
+        last = c
+    return [[new[c] for c in out] for out in colours]
