@@ -7,7 +7,7 @@ from lassos import is_nnf, random_lasso
 from seeds import fresh
 
 from mas_bdd.ltl import holds_on_lasso, nnf, parse, random_formula, simplify
-from mas_bdd.ltl.formula import Formula
+from mas_bdd.ltl.formula import Formula, Op
 from mas_bdd.ltl.reduce import classes, implies, reduce
 from mas_bdd.translate import dpa, native, translate
 
@@ -113,9 +113,39 @@ def test_implies_is_sound(seed):
     ("G(a W b)", "G(a | b)"),
     ("F(a R b)", "F(a & b) | F G b"),
     ("F(a M b)", "F(a & b)"),
+    ("G F(G a | F b)", "F G a | G F b"),
+    ("F G(F a & X G b)", "G F a & F G b"),
+    ("G F(G a & F b & G F c)", "F G a & G F b & G F c"),
+    ("G F(a | G b)", "G F(a | G b)"),  # an atom has no limit
 ])
 def test_rules(text, reduced):
     assert reduce(simplify(nnf(parse(text)))) == simplify(nnf(parse(reduced)))
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_limits_of_stabilising_combinations(seed):
+    """GF and FG of random Boolean combinations (xor and <-> kept or expanded) of
+    universal and eventual formulas become a combination of their limits, with the same
+    verdict on random lassos."""
+    rng = random.Random(fresh(350 + seed))
+    rewritten = 0
+    for _ in range(300):
+        leaves = [f"{rng.choice(['G', 'F', 'X G', 'G F', 'F G'])}"
+                  f"({random_formula(rng, rng.randint(1, 4), ATOMS)})"
+                  for _ in range(rng.randint(2, 4))]
+        text = leaves[0]
+        for leaf in leaves[1:]:
+            text = f"({text}) {rng.choice(['&', '|', 'xor', '<->'])} {leaf}"
+        f = parse(f"{rng.choice(['G F', 'F G'])}({text})")
+        for keep in (False, True):
+            g = simplify(nnf(f, keep_xor=keep))
+            r = reduce(g)
+            rewritten += r.op not in (Op.G, Op.F)
+            for _ in range(6):
+                prefix, loop = random_lasso(rng, ATOMS)
+                assert holds_on_lasso(r, prefix, loop) == holds_on_lasso(g, prefix, loop), \
+                    (str(g), str(r), prefix, loop)
+    assert rewritten > 300
 
 
 def test_classes_of_the_operators():

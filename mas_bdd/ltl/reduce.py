@@ -9,7 +9,9 @@ temporal operator looks, so it is moved out of it: ``F(a & GF b) = F a & GF b``,
 ``G(a | FG b) = G a | FG b``; universal operands leave ``G`` over ``&``; operators whose
 right operand is already of the class go (``a U F b = F b``, ``F GF a = GF a``,
 ``a R G b = G b``); ``X`` moves above ``F`` and ``G`` (``F X a = X F a``); under ``G`` an
-until needs only its recurrence, ``G(a U b) = G(a | b) & GF b`` (dually under ``F``). In
+until needs only its recurrence, ``G(a U b) = G(a | b) & GF b`` (dually under ``F``); a
+Boolean combination of universal and eventual formulas is constant from some point on,
+so ``GF`` and ``FG`` of it are that constant, ``GF(G a xor G b) = FG a xor FG b``. In
 a conjunction or disjunction an operand implied by (or implying) another one goes
 (``F a | G a = F a``), and ``a U b = b`` when ``a`` implies ``b``. Each rule is an
 equivalence; the input is in negation normal form (``xor`` and ``<->`` may stay, as
@@ -126,6 +128,10 @@ def _unary(op: Op, a: Formula) -> Formula:
         return a
     if op is not Op.X and a.op is Op.X:  # F X b = X F b, G X b = X G b
         return _unary(Op.X, _unary(op, a.args[0]))
+    if (op, a.op) in ((Op.G, Op.F), (Op.F, Op.G)):  # GF b = FG b = b's limit, if it has one
+        got = _limit(a.args[0])
+        if got is not None:
+            return got
     if (op, a.op) in _UNTIL_UNDER:  # G(x W y) = G(x | y), G(x U y) = G(x | y) & GF y, duals
         x, y = a.args
         inner = _unary(op, _boolean(Op.OR if op is Op.G else Op.AND, [x, y]))
@@ -139,6 +145,36 @@ def _unary(op: Op, a: Formula) -> Formula:
         if got is not None:
             return got
     return _make(op, a)
+
+
+_COMBINE = frozenset({Op.AND, Op.OR, Op.XOR, Op.EQUIV})
+
+
+def _limit(b: Formula) -> Formula | None:
+    """For a Boolean combination ``b`` of universal and eventual formulas: what ``b`` is
+    at every position from some point on (so ``GF b = FG b`` is it), with each universal
+    operand ``u`` replaced by ``F u`` (true from its first position on) and each eventual
+    ``e`` by ``G e`` (true up to its last); None for other formulas (an atom, a temporal
+    operator over them) and for a single operand (``GF u = F u`` needs no rule)."""
+    if b.op not in _COMBINE:
+        return None
+    args = []
+    for a in b.args:
+        e, u = classes(a)
+        if a.op in _COMBINE:
+            a = _limit(a)
+            if a is None:
+                return None
+        elif u and not e:
+            a = _unary(Op.F, a)
+        elif e and not u:
+            a = _unary(Op.G, a)
+        elif not (e and u):
+            return None
+        args.append(a)
+    if b.op in _BOOLEAN:
+        return _boolean(b.op, args)
+    return _make(b.op, *args)
 
 
 def _binary(op: Op, a: Formula, b: Formula) -> Formula:
