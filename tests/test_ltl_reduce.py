@@ -117,6 +117,9 @@ def test_implies_is_sound(seed):
     ("F G(F a & X G b)", "G F a & F G b"),
     ("G F(G a & F b & G F c)", "F G a & G F b & G F c"),
     ("G F(a | G b)", "G F(a | G b)"),  # an atom has no limit
+    ("G(a | G c) & G F !c", "G a & G F !c"),
+    ("F(a & F G !c) | G F c", "F a | G F c"),
+    ("(a U G b) & F G !b", "false"),
 ])
 def test_rules(text, reduced):
     assert reduce(simplify(nnf(parse(text)))) == simplify(nnf(parse(reduced)))

@@ -11,9 +11,12 @@ right operand is already of the class go (``a U F b = F b``, ``F GF a = GF a``,
 ``a R G b = G b``); ``X`` moves above ``F`` and ``G`` (``F X a = X F a``); under ``G`` an
 until needs only its recurrence, ``G(a U b) = G(a | b) & GF b`` (dually under ``F``); a
 Boolean combination of universal and eventual formulas is constant from some point on,
-so ``GF`` and ``FG`` of it are that constant, ``GF(G a xor G b) = FG a xor FG b``. In
+so ``GF`` and ``FG`` of it are that constant, ``GF(G a xor G b) = FG a xor FG b``;
+beside a suspendable conjunct (which holds everywhere or nowhere) what it decides is
+replaced by its value, ``G(a | G c) & GF !c = G a & GF !c`` (dually for disjuncts). In
 a conjunction or disjunction an operand implied by (or implying) another one goes
-(``F a | G a = F a``), and ``a U b = b`` when ``a`` implies ``b``. Each rule is an
+(``F a | G a = F a``), ``a U b = b`` when ``a`` implies ``b``, and ``a xor b = a & !b``
+when ``b`` implies ``a`` (``a <-> b`` likewise). Each rule is an
 equivalence; the input is in negation normal form (``xor`` and ``<->`` may stay, as
 opaque Boolean nodes) and so is the output. Fewer nested temporal operators make the
 Master Theorem's guesses fewer and the automata smaller.
@@ -24,8 +27,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from functools import lru_cache
 
-from .formula import FALSE, TRUE, Formula, Op
-from .rewrite import _balanced, _chain, simplify
+from .formula import FALSE, TRUE, Formula, Op, neg
+from .rewrite import _balanced, _chain, nnf, simplify
 
 __all__ = ["classes", "reduce"]
 
@@ -90,7 +93,23 @@ def _reduced(f: Formula) -> Formula:
         return _unary(op, args[0])
     if op in (Op.U, Op.R, Op.W, Op.M):
         return _binary(op, *args)
+    if op is Op.XOR or op is Op.EQUIV:
+        return _exclusive(op, *args)
     return simplify(Formula(op, args))
+
+
+def _exclusive(op: Op, p: Formula, q: Formula) -> Formula:
+    """``p xor q`` or ``p <-> q``, as ``&``/``|`` when one operand implies the other."""
+    for x, y in ((p, q), (q, p)):
+        if implies(y, x):  # x xor y = x & !y, x <-> y = y | !x
+            return (_boolean(Op.AND, [x, _dual(y)]) if op is Op.XOR
+                    else _boolean(Op.OR, [y, _dual(x)]))
+    return _make(op, p, q)
+
+
+def _dual(f: Formula) -> Formula:
+    """The negation normal form of ``!f`` (``xor`` and ``<->`` kept)."""
+    return nnf(neg(f), keep_xor=True)
 
 
 def _make(op: Op, *args: Formula) -> Formula:
@@ -174,7 +193,7 @@ def _limit(b: Formula) -> Formula | None:
         args.append(a)
     if b.op in _BOOLEAN:
         return _boolean(b.op, args)
-    return _make(b.op, *args)
+    return _exclusive(b.op, *args)
 
 
 def _binary(op: Op, a: Formula, b: Formula) -> Formula:
@@ -202,6 +221,7 @@ def _boolean(op: Op, parts: list[Formula]) -> Formula:
     flat = [q for p in parts for q in (_chain(p) if p.op is op else [p])]
     if len(flat) > MAX_OPERANDS:
         return _join(op, flat)
+    flat = _in_context(op, flat)
     kept: list[Formula] = []
     for q in flat:
         if op is Op.OR:
@@ -214,6 +234,47 @@ def _boolean(op: Op, parts: list[Formula]) -> Formula:
             kept = [k for k in kept if not implies(q, k)]
         kept.append(q)
     return _join(op, kept)
+
+
+def _in_context(op: Op, flat: list[Formula]) -> list[Formula]:
+    """The operands of a conjunction (``op`` AND) or disjunction, each non-suspendable one
+    simplified where the suspendable ones decide its subformulas: a suspendable formula
+    holds at every position or at none, so beside a conjunct ``s`` a subformula that
+    ``s`` implies is true and one whose negation it implies is false (``G(a | G c) &
+    GF !c = G a & GF !c``); beside a disjunct ``s`` the same holds of ``!s``."""
+    facts = [p if op is Op.AND else _dual(p) for p in flat if _suspendable(p)]
+    if not facts or len(facts) == len(flat):
+        return flat
+    out = []
+    for p in flat:
+        if not _suspendable(p):
+            q = _assume(p, tuple(facts))
+            p = p if q is p else reduce(q)
+        out.append(p)
+    return out
+
+
+@lru_cache(maxsize=1 << 16)
+def _assume(f: Formula, facts: tuple[Formula, ...]) -> Formula:
+    """``f`` with the subformulas that `facts` (true at every position) decide replaced by
+    their value."""
+    if f.op is Op.TRUE or f.op is Op.FALSE:
+        return f
+    if any(implies(s, f) for s in facts):
+        return TRUE
+    if any(implies(s, _dual(f)) for s in facts):
+        return FALSE
+    if not f.args:
+        return f
+    args = tuple(_assume(a, facts) for a in f.args)
+    return _rebuilt(f, args)
+
+
+def _rebuilt(f: Formula, args: tuple[Formula, ...]) -> Formula:
+    """``f`` with these arguments, simplified (``f`` itself if they are its own)."""
+    if all(a is b for a, b in zip(args, f.args, strict=True)):
+        return f
+    return simplify(Formula(f.op, args))
 
 
 @lru_cache(maxsize=1 << 16)
