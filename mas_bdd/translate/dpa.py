@@ -264,11 +264,9 @@ def _reduced(succ: list[list[int]], colour: list, recolour: Callable[[Any, Any],
         origin = [origin[r] for r in reps]
         succ, colour, initial, reps = merge_transients(succ, colour, initial)
         origin = [origin[r] for r in reps]
+        if len(succ) == size:  # nothing merged: the colours are already the fewest
+            return succ, colour, origin
         colour = recolour(succ, colour)
-        if len(succ) == size:
-            break
-    succ, colour, initial, reps = bisimulation_quotient(succ, colour, initial)
-    return succ, colour, [origin[r] for r in reps]
 
 
 def _recolour_edges(succ: list[list[int]], colour: list) -> list[tuple[int, ...]]:
