@@ -181,18 +181,26 @@ def explicit_winning(states, allowed, succ, buchi_kind: bool) -> set:
         y = z
 
 
-def check_closed_loop(ctrl, state_vars, allowed, succ, winning, buchi_kind):
-    """Inputs admissible, domain = winning, closed loop inside and accepting."""
-    loop = nx.DiGraph()
+def closed_loop(ctrl, state_vars, allowed, succ, winning):
+    """The explicit closed loop's transitions (s, t, what succ says of them), after
+    checking that the controller allows only admissible inputs, at every winning state,
+    and that they stay in the winning region."""
     for s in winning:
         inputs = [k for (k,) in ctrl.allowed_inputs(dict(zip(state_vars, s, strict=True)))]
         assert inputs and set(inputs) <= set(allowed[s]), s
         for k in inputs:
-            for t, good in succ[(s, k)]:
+            for t, mark in succ[(s, k)]:
                 assert t in winning, (s, k, t)
-                loop.add_edge(s, t)
-                loop[s][t].setdefault("bad", False)
-                loop[s][t]["bad"] |= not good
+                yield s, t, mark
+
+
+def check_closed_loop(ctrl, state_vars, allowed, succ, winning, buchi_kind):
+    """Inputs admissible, domain = winning, closed loop inside and accepting."""
+    loop = nx.DiGraph()
+    for s, t, good in closed_loop(ctrl, state_vars, allowed, succ, winning):
+        loop.add_edge(s, t)
+        loop[s][t].setdefault("bad", False)
+        loop[s][t]["bad"] |= not good
     bad = [(s, t) for s, t, d in loop.edges(data=True) if d["bad"]]
     if buchi_kind:  # every cycle takes a good transition
         assert nx.is_directed_acyclic_graph(loop.edge_subgraph(bad))
@@ -390,13 +398,8 @@ def check_parity_loop(ctrl, state_vars, allowed, succ, winning):
     it has an odd least colour: no transition of odd colour c returns to its source
     through transitions of colour c or more."""
     loop = nx.MultiDiGraph()
-    for s in winning:
-        inputs = [k for (k,) in ctrl.allowed_inputs(dict(zip(state_vars, s, strict=True)))]
-        assert inputs and set(inputs) <= set(allowed[s]), s
-        for k in inputs:
-            for t, c in succ[(s, k)]:
-                assert t in winning, (s, k, t)
-                loop.add_edge(s, t, colour=c)
+    for s, t, c in closed_loop(ctrl, state_vars, allowed, succ, winning):
+        loop.add_edge(s, t, colour=c)
     for c in {c for _, _, c in loop.edges(data="colour")}:
         if c % 2 == 1:
             high = nx.DiGraph([(s, t) for s, t, d in loop.edges(data="colour") if d >= c])

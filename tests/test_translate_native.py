@@ -281,7 +281,7 @@ def _distinct_pairs(s, flags):
     the product of the weak structure with itself reaches a pair that lies on a product
     cycle and whose components have different flags (every product cycle stays inside one
     SCC of each component). Quadratic, so only for small structures."""
-    from mas_bdd.automata.digraph import cyclic, sccs
+    from mas_bdd.automata.digraph import cyclic, reachable, reverse, sccs
 
     n = len(s.edges)
     pairs = [(p, q) for p in range(n) for q in range(n)]
@@ -294,17 +294,7 @@ def _distinct_pairs(s, flags):
         p, q = pairs[comp[0]]
         if flags[p] != flags[q] and cyclic(after, comp):
             bad.update(comp)
-    before = [[] for _ in pairs]
-    for k, out in enumerate(after):
-        for d in out:
-            before[d].append(k)
-    pending = list(bad)
-    while pending:
-        for k in before[pending.pop()]:
-            if k not in bad:
-                bad.add(k)
-                pending.append(k)
-    return {pairs[k] for k in bad}
+    return {pairs[k] for k in reachable(reverse(after), bad)}
 
 
 @pytest.mark.parametrize("with_rows", [True, False])
