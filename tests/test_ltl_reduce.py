@@ -125,6 +125,53 @@ def test_rules(text, reduced):
     assert reduce(simplify(nnf(parse(text)))) == simplify(nnf(parse(reduced)))
 
 
+@pytest.mark.parametrize(("text", "reduced"), [
+    ("G a xor G(a & b)", "G a & F(!a | !b)"),
+    ("F(a & b) <-> F a", "F(a & b) | G !a"),
+    ("(F G b xor F G(b | c)) & G(X d | G b)", "F G(b | c) & G F !b & G X d"),
+])
+def test_rules_keeping_xor(text, reduced):
+    """Rules on the normal form that keeps ``xor`` and ``<->`` (what the parity
+    construction reads)."""
+    got = reduce(simplify(nnf(parse(text), keep_xor=True)))
+    assert got == reduce(simplify(nnf(parse(reduced), keep_xor=True)))
+
+
+def _suspendable_formula(rng):
+    inner = random_formula(rng, rng.randint(1, 4), ATOMS)
+    return rng.choice([f"G F({inner})", f"F G({inner})", f"G F({inner}) & F G(!({inner}))",
+                       f"F G({inner}) xor G F({inner})"])
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_context_rewrites_on_lassos(seed):
+    """Conjunctions and disjunctions of suspendable formulas beside random ones over the
+    same atoms (so that the context decides some of their subformulas), under X, F, G, U
+    or R or not: the same verdict on random lassos after `reduce`, with xor kept or not."""
+    rng = random.Random(fresh(360 + seed))
+    changed = 0
+    for _ in range(400):
+        parts = [_suspendable_formula(rng) for _ in range(rng.randint(1, 2))]
+        parts += [str(random_formula(rng, rng.randint(2, 8), ATOMS))
+                  for _ in range(rng.randint(1, 2))]
+        rng.shuffle(parts)
+        text = f" {rng.choice(['&', '|'])} ".join(f"({p})" for p in parts)
+        if rng.random() < 0.5:
+            text = rng.choice(["X", "F", "G"]) + f"({text})"
+        if rng.random() < 0.3:
+            text = f"({text}) {rng.choice(['U', 'R'])} ({random_formula(rng, 3, ATOMS)})"
+        f = parse(text)
+        for keep in (False, True):
+            g = simplify(nnf(f, keep_xor=keep))
+            r = reduce(g)
+            changed += r != g
+            for _ in range(6):
+                prefix, loop = random_lasso(rng, ATOMS)
+                assert holds_on_lasso(r, prefix, loop) == holds_on_lasso(g, prefix, loop), \
+                    (str(g), str(r), prefix, loop)
+    assert changed > 200
+
+
 @pytest.mark.parametrize("seed", range(2))
 def test_limits_of_stabilising_combinations(seed):
     """GF and FG of random Boolean combinations (xor and <-> kept or expanded) of

@@ -13,7 +13,7 @@ transition-based Büchi and co-Büchi automata.  On each:
   and its explicit closed loop stays there and accepts on every path: no cycle of bad
   transitions (Büchi), no cycle through a bad transition (co-Büchi).
 
-Parity games on edges (3 or 4 colours) against Zielonka's recursion on the explicit
+Parity games on edges (3 or 4 colours of 0..6) against Zielonka's recursion on the explicit
 game graph and the state-based parity game on the split automaton, their controller by
 its explicit closed loop (no cycle of odd least colour).
 
@@ -299,48 +299,60 @@ def won_cells(result) -> int:
 
 
 def test_for_games_keeps_edges_where_splitting_adds_states():
-    """Büchi, co-Büchi and parity edges are kept where splitting adds states; a weak
-    automaton (no split) is split, and so is every automaton without ``edges``."""
+    """Büchi, co-Büchi and parity edges of up to MAX_EDGE_COLOURS colours are kept where
+    splitting adds states; a weak automaton (no split) is split, and so is every
+    automaton without ``edges``."""
+    from mas_bdd.automata.game_ready import MAX_EDGE_COLOURS, edge_colours
     from mas_bdd.translate import translate
 
     for text in ["GF a & GF b", "FG a", "FG a | FG b", "G(a -> F b)", "F a & G !b",
-                 "GF a -> GF b", "(GF a & FG b) | (GF c & FG d)", "G F a & F G b"]:
+                 "GF a -> GF b", "(GF a & FG !b) | (GF b & FG !a)", "G F a & F G b",
+                 "(GF a & FG b) | (GF c & FG d)"]:
         tb = translate(text, transition_based=True)
         aut = for_games(tb, edges=True)
         smaller = tb.transition_based and tb.state_based().num_states > tb.num_states
-        assert aut.transition_based == smaller, text
+        few = tb.transition_based and max(c for out in edge_colours(tb) for c in out
+                                          ) < MAX_EDGE_COLOURS
+        assert aut.transition_based == (smaller and few), text
         assert not for_games(tb).transition_based
-    kept = for_games(translate("(GF a & FG b) | (GF c & FG d)", transition_based=True),
+    kept = for_games(translate("(GF a & FG !b) | (GF b & FG !a)", transition_based=True),
                      edges=True)
     assert kept.transition_based and kept.acceptance.kind in (
         AcceptanceKind.PARITY_MIN_EVEN, AcceptanceKind.PARITY_MIN_ODD)
+    many = translate("(GF a & FG b) | (GF c & FG d)", transition_based=True)
+    assert max(c for out in edge_colours(many) for c in out) >= MAX_EDGE_COLOURS
+    assert not for_games(many, edges=True).transition_based  # 5 colours: split
 
 
 def random_parity_automaton(rng: random.Random) -> Automaton:
-    """A deterministic complete min-even parity automaton over p, r with one colour of
-    0..d-1 (d = 3 or 4) on each edge, all of them used."""
+    """A deterministic complete min-even parity automaton over p, r with one colour on
+    each edge, from a palette of 3 or 4 of the colours 0..6 (gaps, a least colour that
+    may be odd), all of them used."""
     bdd = new_manager(APS)
-    n, d = rng.randint(1, 4), rng.randint(3, 4)
+    n = rng.randint(1, 4)
+    palette = [0]
+    while len({c % 2 for c in palette}) < 2:  # both parities, or the game is trivial
+        palette = sorted(rng.sample(range(7), rng.randint(3, 4)))
     # uneven weights, and some states sinks of one colour, so that many games are lost
     # in part
-    weights = [rng.uniform(0.1, 1) for _ in range(d)]
+    weights = [rng.uniform(0.1, 1) for _ in palette]
     while True:
         edges, marks = [], []
         for q in range(n):
             by: dict[tuple[int, int], object] = {}
-            sink = rng.randrange(d) if n > 1 and rng.random() < 0.3 else None
+            sink = rng.choice(palette) if n > 1 and rng.random() < 0.3 else None
             for lt in LETTERS:
                 if sink is not None:
                     key = (q, sink)
                 else:
                     key = (q if rng.random() < 0.3 else rng.randrange(n),
-                           rng.choices(range(d), weights)[0])
+                           rng.choices(palette, weights)[0])
                 by[key] = by.get(key, bdd.false) | bdd.cube(lt)
             edges.append([(label, dst) for (dst, _), label in by.items()])
             marks.append([frozenset({c}) for (_, c) in by])
-        if {m for out in marks for m in out} == {frozenset({c}) for c in range(d)}:
-            return Automaton(APS, bdd, n, 0, edges,
-                             Acceptance(AcceptanceKind.PARITY_MIN_EVEN, d), edge_marks=marks)
+        if {m for out in marks for m in out} == {frozenset({c}) for c in palette}:
+            return Automaton(APS, bdd, n, 0, edges, Acceptance(
+                AcceptanceKind.PARITY_MIN_EVEN, palette[-1] + 1), edge_marks=marks)
 
 
 def explicit_parity(states, allowed, succ, safe) -> set:
@@ -410,7 +422,7 @@ def check_parity_loop(ctrl, state_vars, allowed, succ, winning):
 @pytest.mark.parametrize("deterministic", [False, True])
 @pytest.mark.parametrize("seed", range(60))
 def test_edge_parity_matches_zielonka_and_the_split_automaton(seed, deterministic):
-    """Parity games on edges (3 or 4 colours, some states unsafe in half the cases)
+    """Parity games on edges (3 or 4 colours of 0..6, some states unsafe in half the cases)
     against Zielonka's recursion on the explicit product, against the state-based parity
     game on the split automaton, and by the explicit closed loop of their controller."""
     from mas_bdd.synthesis.edge_games import edge_parity
@@ -456,8 +468,9 @@ def test_edge_parity_matches_zielonka_and_the_split_automaton(seed, deterministi
     priority = [ctx.in_set(q, [s for s, c in enumerate(state_colour) if c == k])
                 for k in range(max(state_colour) + 1)]
     want = solve_parity(game, priority, safe_cells).winning
-    lifted = ctx.and_exists(ctrl.winning, view.origin, [edged.q])
-    assert lifted == want
+    assert ctx.and_exists(ctrl.winning, view.origin, [edged.q]) == want
+    if not unsafe:  # as a one-agent run solves it (two colours left: Büchi or co-Büchi)
+        assert solve_edges(game, prod).winning == want
 
 
 def edge_colours_of(aut: Automaton) -> list[list[int]]:

@@ -45,9 +45,9 @@ def new_manager(variables: Iterable[str] = (), scratch: bool = False) -> Any:
 
 
 def outgrew(error: Exception) -> bool:
-    """Whether `error` is a CUDD operation that failed for want of memory: dd.cudd reports
-    CUDD's NULL result as a ValueError naming the NULL node (with a cap, `SCRATCH_MEMORY`,
-    that is the cap reached)."""
+    """Whether `error` is a CUDD operation that gave no result: dd.cudd reports CUDD's NULL
+    result as a ValueError naming the NULL node. On a capped manager (`SCRATCH_MEMORY`)
+    that is most likely the cap reached; dd does not say CUDD's error code."""
     return cudd is not None and type(error) is ValueError and "NULL" in str(error)
 
 

@@ -7,9 +7,9 @@ most one mark per state (so that it is a parity condition, see
 :meth:`Automaton.min_even_colours`).
 
 Games on edges (:mod:`mas_bdd.synthesis.edge_games`) take a transition-based automaton
-as it is when its edges carry a parity condition (one mark per edge, two colours or
-more: Büchi, co-Büchi or parity) and splitting it would add states; otherwise it is
-split (`Automaton.state_based`).
+as it is when its edges carry a parity condition (one mark per edge, both parities,
+colours up to `MAX_EDGE_COLOURS`: Büchi, co-Büchi or parity) and splitting it would add
+states; otherwise it is split (`Automaton.state_based`).
 """
 
 from __future__ import annotations
@@ -20,7 +20,13 @@ from .acceptance import AcceptanceKind
 from .automaton import Automaton
 from .export import label_to_str
 
-__all__ = ["AutomatonError", "edge_colours", "for_games", "split_origins"]
+__all__ = ["MAX_EDGE_COLOURS", "AutomatonError", "edge_colours", "for_games", "split_origins"]
+
+
+MAX_EDGE_COLOURS = 5
+"""Games on edges take parity automata of colours 0 .. 4 (`edge_colours`); the nested
+parity fixpoint costs a power of the product's size per two colours, so beyond that the
+split automaton's Zielonka game is the safer cost."""
 
 
 class AutomatonError(ValueError):
@@ -85,14 +91,22 @@ def _with_sink(aut: Automaton) -> Automaton:
 def edge_colours(aut: Automaton) -> list[list[int]]:
     """Per state, per edge, a min-even colour of a transition-based automaton (a run
     accepts iff the least colour of the edges it takes infinitely often is even): the
-    colours :meth:`Automaton.min_even_colours` gives states carrying the edges' marks."""
+    colours :meth:`Automaton.min_even_colours` gives states carrying the edges' marks,
+    renumbered 0, 1, 2, … (from 1 when the least is odd) with each run of used colours of
+    one parity merged into one: the least colour seen infinitely often keeps its parity,
+    and each colour is a level of a parity game."""
     sets = sorted({m for out in aut.edge_marks for m in out}, key=sorted)
     bdd = aut.bdd
     # one state per mark set, each looping on itself: only its marks matter
     carrier = Automaton(aut.aps, bdd, len(sets), 0, [((bdd.true, i),) for i in range(len(sets))],
                         aut.acceptance, sets)
     colour = dict(zip(sets, carrier.min_even_colours(), strict=True))
-    return [[colour[m] for m in out] for out in aut.edge_marks]
+    new: dict[int, int] = {}
+    last = None
+    for c in sorted(set(colour.values())):
+        new[c] = c % 2 if last is None else new[last] + (c - last) % 2
+        last = c
+    return [[new[colour[m]] for m in out] for out in aut.edge_marks]
 
 
 def split_origins(aut: Automaton) -> tuple[Automaton, list[int]]:
@@ -115,5 +129,6 @@ def _keeps_edges(aut: Automaton) -> bool:
     if kind is AcceptanceKind.GENERALIZED_BUCHI or any(len(m) > 1 for out in aut.edge_marks
                                                         for m in out):
         return False
-    parities = {c % 2 for out in edge_colours(aut) for c in out}
-    return len(parities) == 2 and aut.state_based().num_states > aut.num_states
+    used = {c for out in edge_colours(aut) for c in out}
+    return (len({c % 2 for c in used}) == 2 and max(used) < MAX_EDGE_COLOURS
+            and aut.state_based().num_states > aut.num_states)

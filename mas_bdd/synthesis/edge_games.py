@@ -22,10 +22,10 @@ so no state is split by colour.  The solvers return a progress controller:
   the μ-levels that hold it, lexicographically least; its inputs are those all of whose
   transitions of colour ``c`` enter ``Z_c`` as the state's rank fixes it: the same
   fixpoint or approximant at even levels, the approximant before at odd levels.  So a
-  transition of odd colour ``c`` lowers the rank at level ``c`` and keeps the levels
-  above; one of even colour keeps the levels above ``c``.  If the least colour taken
-  infinitely often were odd, the rank at its level would drop infinitely often while
-  the levels above it stay fixed.
+  transition of odd colour ``c`` lowers the rank at level ``c`` and raises none at the
+  outer levels (those below ``c``); one of even colour raises none at the outer levels.
+  If the least colour taken infinitely often were odd, the rank at its level would drop
+  infinitely often while the outer levels' ranks stay fixed.
 
 The strategies are positional on the product, whose automaton state is the memory.
 """

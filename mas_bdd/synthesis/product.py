@@ -87,7 +87,7 @@ class EdgeView:
     ``(q, x', q')``: the transitions of even colour only, see the module), ``origin``,
     over the state-based product's ``q`` and this one's: which state each split state
     is, and ``colours[c]``, over ``(q, x', q')``: the transitions that may have colour
-    ``c`` (min-even, colours without a transition left out but for a leading 0)."""
+    ``c`` (the colours of `edge_colours`)."""
 
     product: ProductAgent
     origin: BDDNode
@@ -210,7 +210,7 @@ def _edge_view(split: ProductAgent, automaton: Any, origins: list[int],
     """The product on the transition-based ``automaton`` beside ``split``, its product
     on ``state_based()`` (whose states split ``origins``)."""
     ctx, model = split.ctx, split.model
-    colours = _compressed(edge_colours(automaton))
+    colours = edge_colours(automaton)
     if len({c for out in colours for c in out}) < 2:
         raise ValueError("games on edges need two colours or more; make the automaton "
                          "state-based first (for_games or state_based())")
@@ -229,19 +229,3 @@ def _edge_view(split: ProductAgent, automaton: Any, origins: list[int],
     for s, o in enumerate(origins):
         origin |= ctx.eq(split.q, s) & ctx.eq(q, o)
     return EdgeView(product, origin, by_colour)
-
-
-def _compressed(colours: list[list[int]]) -> list[list[int]]:
-    """The min-even colours renumbered 0, 1, 2, … (or from 1 when the least is odd)
-    without gaps, each run of used colours of one parity merged into one: the least
-    colour seen infinitely often keeps its parity, and each level of a parity game
-    costs an iteration."""
-    new: dict[int, int] = {}
-    last = None
-    for c in sorted({c for out in colours for c in out}):
-        if last is None:
-            new[c] = c % 2
-        else:
-            new[c] = new[last] + (c - last) % 2
-        last = c
-    return [[new[c] for c in out] for out in colours]

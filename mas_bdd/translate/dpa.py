@@ -264,7 +264,7 @@ def _reduced(succ: list[list[int]], colour: list, recolour: Callable[[Any, Any],
         origin = [origin[r] for r in reps]
         succ, colour, initial, reps = merge_transients(succ, colour, initial)
         origin = [origin[r] for r in reps]
-        if len(succ) == size:  # nothing merged: the colours are already the fewest
+        if len(succ) == size:  # nothing merged: the last recolouring stands
             return succ, colour, origin
         colour = recolour(succ, colour)
 

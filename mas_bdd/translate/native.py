@@ -71,8 +71,9 @@ def translate_native(f: Formula, transition_based: bool = False) -> Automaton:
             if not bdd.outgrew(e):
                 raise
             raise TranslationError(
-                f"the translator's BDDs outgrew the {bdd.SCRATCH_MEMORY // 2**20:,} MiB a "
-                "working manager may take (the formula's obligations are too large)") from e
+                "a BDD operation of the translator failed (CUDD gave no result), most "
+                f"likely as its BDDs outgrew the {bdd.SCRATCH_MEMORY // 2**20:,} MiB a "
+                "working manager may take: the formula's obligations are too large") from e
 
 
 @contextmanager

@@ -162,7 +162,8 @@ def explore(f: Formula, aps: Sequence[str], labels: Any, max_states: int) -> Str
                 if u not in index:
                     if len(states) == max_states:
                         raise TranslationError(
-                            f"the automaton has more than {max_states:,} states")
+                            f"the formula's progression has more than {max_states:,} "
+                            "states, the most the translator explores")
                     index[u] = len(states)
                     states.append(u)
                 dst = index[u]
