@@ -266,15 +266,7 @@ def _assume(f: Formula, facts: tuple[Formula, ...]) -> Formula:
         return FALSE
     if not f.args:
         return f
-    args = tuple(_assume(a, facts) for a in f.args)
-    return _rebuilt(f, args)
-
-
-def _rebuilt(f: Formula, args: tuple[Formula, ...]) -> Formula:
-    """``f`` with these arguments, simplified (``f`` itself if they are its own)."""
-    if all(a is b for a, b in zip(args, f.args, strict=True)):
-        return f
-    return simplify(Formula(f.op, args))
+    return _make(f.op, *(_assume(a, facts) for a in f.args))
 
 
 @lru_cache(maxsize=1 << 16)

@@ -215,14 +215,15 @@ def _edge_view(split: ProductAgent, automaton: Any, origins: list[int],
         raise ValueError("games on edges need two colours or more; make the automaton "
                          "state-based first (for_games or state_based())")
     (q,) = ctx.declare_block([(f"{split.q.name}e", automaton.num_states)], reuse=True)
-    delta = _edge_relation(ctx, automaton, q, post_atoms)
     top = max(c for out in colours for c in out)
     by_colour = tuple(_edge_relation(ctx, automaton, q, post_atoms,
                                      lambda s, i, c=c: colours[s][i] == c)
                       for c in range(top + 1))
-    odd = ctx.false
-    for c in range(1, top + 1, 2):
-        odd |= by_colour[c]
+    delta = odd = ctx.false  # every edge has one colour: Δ is their union
+    for c, part in enumerate(by_colour):
+        delta |= part
+        if c % 2:
+            odd |= part
     product = ProductAgent(model, automaton, q, split.atoms, model.transitions & delta,
                            delta & ~odd, delta)
     origin = ctx.false

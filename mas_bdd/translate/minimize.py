@@ -44,9 +44,10 @@ def minimize_blocks(s: Structure, flags: Sequence[bool]) -> tuple[Structure, lis
         else:
             keys = [(at(q), frozenset(_joined(out, at).items())) for q, out in enumerate(s.edges)]
         block = _number(keys)
-        if max(block) + 1 == count:
+        refined = max(block) + 1
+        if refined == count:
             break
-        count = max(block) + 1
+        count = refined
     first = [0] * count
     for q in reversed(range(len(block))):
         first[block[q]] = q
