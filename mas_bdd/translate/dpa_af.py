@@ -140,15 +140,16 @@ class AfEngine:
     def implies(self, u: Any, v: Any) -> bool:
         """A sufficient test of whether obligation u implies v: propositionally, or u and v
         are atoms F α and F β with α implying β (so monitors F α, F β compare too)."""
+        if u & ~v == self.false:  # 0.3 us in CUDD: cheaper than the cache lookup (0.4 us)
+            return True
         key = (u, v)
         got = self._implies.get(key)
         if got is None:
-            got = self._implies[key] = self._compute_implies(u, v)
+            got = self._implies[key] = self._monitors_imply(u, v)
         return got
 
-    def _compute_implies(self, u: Any, v: Any) -> bool:
-        if u & ~v == self.false:
-            return True
+    def _monitors_imply(self, u: Any, v: Any) -> bool:
+        """Whether u and v are atoms F α and F β with α implying β."""
         fu, fv = (self.atom_of.get(getattr(w, "var", None)) for w in (u, v))
         if fu is None or fv is None or fu.op is not Op.F or fv.op is not Op.F:
             return False
