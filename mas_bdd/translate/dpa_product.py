@@ -10,12 +10,19 @@ product avoids the blow-up of one monolithic construction on independent conjunc
 * Büchi factors (colours in {0, 1}): a generalised Büchi product, made Büchi by a
   round-robin index (the index waits for factor j; when j takes a colour-0 edge, it moves
   on, and the step that completes the round has colour 0);
-* co-Büchi factors (colours in {1, 2}): a step has colour 1 if some factor's step has.
+* co-Büchi factors (colours in {1, 2}): a step has colour 1 if some factor's step has;
+* Büchi and co-Büchi factors: Inf(round completed) & Fin(some co-Büchi step 1) is a min-even
+  parity condition: 1 for a step of colour 1 in a co-Büchi factor, else 2 for a step that
+  completes the round of the Büchi factors, else 3;
+* one parity factor and co-Büchi factors: 1 for a step of colour 1 in a co-Büchi factor,
+  else the parity factor's colour + 2 (once the co-Büchi factors stop rejecting, the
+  parity factor decides).
 
-A weak factor (one colour on the edges inside each SCC) counts as either. Disjunctions are
-the duals: complement the factors (colour + 1), take the conjunction, complement the
-result. Other combinations (Büchi with co-Büchi, parity) return None and are left to the
-monolithic construction.
+A weak factor (one colour on the edges inside each SCC) counts as Büchi or co-Büchi; the
+kinds are read so that all factors have one kind where they can. Disjunctions are the
+duals: complement the factors (colour + 1), take the conjunction, complement the result.
+Other combinations (two parity factors, or parity with Büchi) return None and are left to
+the monolithic construction.
 """
 
 from __future__ import annotations
@@ -56,12 +63,30 @@ def complement(colour: list[list[int]]) -> list[list[int]]:
 
 def _combine(factors: Sequence[Explicit], max_states: int,
              join: Callable[..., Any]) -> Explicit | None:
-    for kind in ("buchi", "cobuchi"):
+    for kind in ("buchi", "cobuchi"):  # one kind for all (weak factors count as either)
         colours = [_as_kind(s, c, kind) for s, c, _ in factors]
         if all(c is not None for c in colours):
-            return _product([f[0] for f in factors], colours,  # type: ignore[arg-type]
-                            [f[2] for f in factors], kind, join, max_states)
-    return None
+            return _product(factors, colours, [kind] * len(factors), join, max_states)
+    read = [_kind_of(s, c, ("buchi", "cobuchi")) for s, c, _ in factors]
+    if any(kind == "parity" for kind, _ in read):  # then weak factors count as co-Büchi
+        read = [_kind_of(s, c, ("cobuchi",)) for s, c, _ in factors]
+        if sum(kind == "parity" for kind, _ in read) > 1:
+            return None
+    return _product(factors, [c for _, c in read], [kind for kind, _ in read], join,
+                    max_states)
+
+
+def _kind_of(succ: list[list[int]], colour: list[list[int]], kinds: tuple[str, ...]
+             ) -> tuple[str, list[list[int]]]:
+    """The first of `kinds` ("buchi", "cobuchi") the automaton is, with its colours as
+    `_as_kind` gives them, else "parity" with the colours shifted down by an even number
+    to start at 0 or 1."""
+    for kind in kinds:
+        got = _as_kind(succ, colour, kind)
+        if got is not None:
+            return kind, got
+    low = min(c for row in colour for c in row) // 2 * 2
+    return "parity", [[c - low for c in row] for row in colour]
 
 
 def _as_kind(succ: list[list[int]], colour: list[list[int]], kind: str
@@ -89,10 +114,15 @@ def _weak(succ: list[list[int]], colour: list[list[int]]) -> bool:
     return True
 
 
-def _product(succs: list[list[list[int]]], colours: list[list[list[int]]],
-             names: list[list[Any]], kind: str, join: Callable[..., Any],
-             max_states: int) -> Explicit | None:
+def _product(factors: Sequence[Explicit], colours: list[list[list[int]]], kinds: list[str],
+             join: Callable[..., Any], max_states: int) -> Explicit | None:
+    """The product of the factors with these colours and kinds (see the module's list);
+    a state is the factors' states and the index of the Büchi factor waited for."""
+    succs = [f[0] for f in factors]
     k = len(succs)
+    buchi = [f for f in range(k) if kinds[f] == "buchi"]
+    cobuchi = [f for f in range(k) if kinds[f] == "cobuchi"]
+    parity = kinds.index("parity") if "parity" in kinds else None
     start = ((0,) * k, 0)
     index = {start: 0}
     states = [start]
@@ -106,17 +136,20 @@ def _product(succs: list[list[list[int]]], colours: list[list[list[int]]],
         targets = zip(*[s[q] for s, q in zip(succs, qs, strict=True)], strict=True)
         events = zip(*[c[q] for c, q in zip(colours, qs, strict=True)], strict=True)
         for q2, steps in zip(targets, events, strict=True):
-            if kind == "buchi":
-                j2, done = j, False
-                while steps[j2] == 0:
-                    j2 += 1
-                    if j2 == k:
-                        j2, done = 0, True
-                        break
+            j2, done = j, False
+            while buchi and steps[buchi[j2]] == 0:
+                j2 += 1
+                if j2 == len(buchi):
+                    j2, done = 0, True
+                    break
+            if any(steps[f] == 1 for f in cobuchi):
+                row_colours.append(1)
+            elif parity is not None:
+                row_colours.append(steps[parity] + 2)
+            elif not cobuchi:
                 row_colours.append(0 if done else 1)
             else:
-                j2 = 0
-                row_colours.append(1 if 1 in steps else 2)
+                row_colours.append(2 if done or not buchi else 3)
             target = (q2, j2)
             d = index.get(target)
             if d is None:
@@ -128,5 +161,5 @@ def _product(succs: list[list[list[int]]], colours: list[list[list[int]]],
         succ.append(row)
         colour.append(row_colours)
         i += 1
-    product_names = [join(*(names[f][q] for f, q in enumerate(qs))) for qs, _ in states]
+    product_names = [join(*(factors[f][2][q] for f, q in enumerate(qs))) for qs, _ in states]
     return succ, colour, product_names
