@@ -168,8 +168,8 @@ class AfEngine:
         got = self._polarity.get(u)
         if got is None:
             got = {}
-            for v in self._support(u):
-                hi, lo = self.mgr.let({v: True}, u), self.mgr.let({v: False}, u)
+            for v in self._support(u):  # constants as BDDs: a compose, not a cube, in dd
+                hi, lo = self.mgr.let({v: self.true}, u), self.mgr.let({v: self.false}, u)
                 got[v] = (hi & ~lo != self.false, lo & ~hi != self.false)
             self._polarity[u] = got
         return got

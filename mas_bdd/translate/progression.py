@@ -117,9 +117,8 @@ class _Progression:
         return self._formula[u]
 
     def _expand(self, u: Any) -> Formula:
-        v = u.var
-        atom = self.atom_of[v]
-        hi, lo = self.mgr.let({v: True}, u), self.mgr.let({v: False}, u)
+        atom = self.atom_of[u.var]  # the top variable: its cofactors are u's children
+        hi, lo = (~u.high, ~u.low) if u.negated else (u.high, u.low)
         high, low = self.to_formula(hi), self.to_formula(lo)
         if lo & ~hi == self.mgr.false:  # monotone in v: u = lo | (v & hi)
             return simplify(disj(low, conj(atom, high)))
