@@ -379,3 +379,18 @@ def test_automata_do_not_depend_on_the_interpreters_hashing():
                              capture_output=True, text=True).stdout
         outputs.add(out)
     assert len(outputs) == 1
+
+
+def test_the_process_wide_caches_change_no_automaton(monkeypatch):
+    """The rewrites the translator keeps for the whole process (`dpa_af.trim`) are pure
+    functions of formulas: each formula's automaton is the same with them emptied before
+    every translation and with them shared by all, translated in the other order."""
+    from mas_bdd.automata import to_hoa
+    from mas_bdd.translate import dpa_af
+
+    rng = random.Random(fresh("process-wide caches"))
+    texts = [str(random_formula(rng, 12, ["a", "b", "c"])) for _ in range(40)]
+    shared = {t: to_hoa(translate(t)) for t in reversed(texts)}
+    monkeypatch.setattr(dpa_af, "CACHE_LIMIT", 0)  # every translation starts empty
+    for t in texts:
+        assert to_hoa(translate(t)) == shared[t], t

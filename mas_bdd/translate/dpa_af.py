@@ -29,16 +29,33 @@ from typing import Any
 from ..automata import new_manager
 from ..ltl import FALSE, TRUE, Formula, Op, conj, disj, neg, nnf, simplify
 
-__all__ = ["AfEngine", "MU", "NU"]
+__all__ = ["CACHE_LIMIT", "AfEngine", "MU", "NU", "trim"]
 
 MU = frozenset({Op.F, Op.U, Op.M})
 """Least-fixpoint operators (the μ-formulas of the Master Theorem)."""
 NU = frozenset({Op.G, Op.R, Op.W})
 """Greatest-fixpoint operators (the ν-formulas)."""
 
+CACHE_LIMIT = 1 << 15
+"""Entries a process-wide cache of formula rewrites (`trim`) may hold when a translation
+starts."""
+
+# The normal forms of negations, shared by all engines: a pure function of formulas, so
+# translations of formulas with common subformulas (and of one formula again) share it.
+_DUALS: dict[Formula, Formula] = {}
+_NNF_MEMO: dict[tuple[Formula, bool], Formula] = {}
+
 _TEMPORAL = MU | NU | {Op.X}
 _BOOLEAN = frozenset({Op.AND, Op.OR, Op.XOR, Op.EQUIV})
 _NEGATIVE = NU | {Op.FALSE, Op.OR, Op.EQUIV}
+
+
+def trim(*caches: dict) -> None:
+    """Empty each of these process-wide caches that holds more than `CACHE_LIMIT` entries
+    (their values are pure functions of formulas: dropping them changes no result)."""
+    for cache in caches:
+        if len(cache) > CACHE_LIMIT:
+            cache.clear()
 
 
 def _is_variable(t: Formula) -> bool:
@@ -77,8 +94,7 @@ class AfEngine:
         self._sym: dict[Formula, Any] = {}
         self.atom_of: dict[str, Formula] = {}
         self._var_of: dict[Formula, str] = {}
-        self._nnf: dict[tuple[Formula, bool], Formula] = {}
-        self._dual: dict[Formula, Formula] = {}
+        trim(_DUALS, _NNF_MEMO)
         self._polarity: dict[Any, dict[str, tuple[bool, bool]]] = {}
         # per obligation: (variable, literal, positive?) per variable when monotone or
         # antitone in each, None when not (`substitute`)
@@ -95,9 +111,9 @@ class AfEngine:
     def dual(self, f: Formula) -> Formula:
         """The normal form of !f (`nnf` keeping `xor`/`<->`); dual(dual(f)) = f for f in
         normal form."""
-        d = self._dual.get(f)
+        d = _DUALS.get(f)
         if d is None:
-            d = self._dual[f] = nnf(neg(f), keep_xor=True, memo=self._nnf)
+            d = _DUALS[f] = nnf(neg(f), keep_xor=True, memo=_NNF_MEMO)
         return d
 
     def _var(self, t: Formula) -> Any:

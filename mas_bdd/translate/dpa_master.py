@@ -38,12 +38,12 @@ large i (finitely many formulas occur) are those true infinitely often.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
 from itertools import combinations
+from dataclasses import dataclass
 from typing import Any
 
 from ..ltl import FALSE, TRUE, Formula, Op, conj, disj, simplify
-from .dpa_af import MU, NU, AfEngine
+from .dpa_af import MU, NU, AfEngine, trim
 
 __all__ = ["Component", "Jumps", "closure", "includes", "mu_of", "nu_of"]
 
@@ -165,34 +165,39 @@ class Component:
     pending: Any
 
 
+# Pure functions of formulas, shared by all translations of the process (`trim`): closures,
+# texts (the order of guesses), and the memos of `nu_of` and `mu_of`.
+_CLOSURES: dict[Formula, frozenset[Formula]] = {}
+_TEXTS: dict[Formula, str] = {}
+_NU_MEMO: dict[tuple[Formula, frozenset[Formula]], Formula] = {}
+_MU_MEMO: dict[tuple[Formula, frozenset[Formula]], Formula] = {}
+
+
 class Jumps:
     """The components a run may jump to from each master state, computed once per state."""
 
     def __init__(self, engine: AfEngine) -> None:
         self.e = engine
         self._cache: dict[Any, tuple[Component, ...]] = {}
-        self._sf: dict[Formula, frozenset[Formula]] = {}
-        self._str: dict[Formula, str] = {}
+        trim(_CLOSURES, _TEXTS, _NU_MEMO, _MU_MEMO)
         self._gnu: dict[tuple[Formula, frozenset[Formula]], Any] = {}
         self._fmu: dict[tuple[Formula, frozenset[Formula]], Any] = {}
         self._mu_index: dict[Formula, int] = {}
-        self._nu_memo: dict[tuple[Formula, frozenset[Formula]], Formula] = {}
-        self._mu_memo: dict[tuple[Formula, frozenset[Formula]], Formula] = {}
         self._rel_bits: dict[Formula, int] = {}
         self._nu_bits: dict[tuple[Formula, int], Any] = {}  # t[X]ν by (t, X ∩ relevant as bits)
         self._by_x: dict[frozenset[Formula], list[tuple[tuple[Any, ...], Any]]] = {}
         self._subsets_of: dict[tuple[Formula, ...], list[tuple[int, frozenset[Formula]]]] = {}
 
     def _key(self, t: Formula) -> str:
-        k = self._str.get(t)
+        k = _TEXTS.get(t)
         if k is None:
-            k = self._str[t] = str(t)
+            k = _TEXTS[t] = str(t)
         return k
 
     def _subformulas(self, t: Formula) -> frozenset[Formula]:
-        s = self._sf.get(t)
+        s = _CLOSURES.get(t)
         if s is None:
-            s = self._sf[t] = frozenset(closure(t, self.e.dual))
+            s = _CLOSURES[t] = frozenset(closure(t, self.e.dual))
         return s
 
     def _mu_bits(self, mus: list[Formula]) -> list[int]:
@@ -227,14 +232,14 @@ class Jumps:
     def _nu_atom(self, t: Formula, xs: frozenset[Formula]) -> Any:
         """t[X]ν as a BDD (uncached: `_compute` keeps it by X's relevant bits)."""
         return self.e.encode(simplify(nu_of(t, self._relevant(t, xs), self.e.dual,
-                                            self._nu_memo)))
+                                            _NU_MEMO)))
 
     def _g_nu(self, psi: Formula, xs: frozenset[Formula]) -> Any:
         key = (psi, self._relevant(psi, xs))
         u = self._gnu.get(key)
         if u is None:
             u = self._gnu[key] = self.e.encode(
-                simplify(Formula(Op.G, (nu_of(psi, key[1], self.e.dual, self._nu_memo),))))
+                simplify(Formula(Op.G, (nu_of(psi, key[1], self.e.dual, _NU_MEMO),))))
         return u
 
     def _f_mu(self, psi: Formula, ys: frozenset[Formula]) -> Any:
@@ -242,7 +247,7 @@ class Jumps:
         u = self._fmu.get(key)
         if u is None:
             u = self._fmu[key] = self.e.encode(
-                simplify(Formula(Op.F, (mu_of(psi, key[1], self.e.dual, self._mu_memo),))))
+                simplify(Formula(Op.F, (mu_of(psi, key[1], self.e.dual, _MU_MEMO),))))
         return u
 
     def of(self, m: Any) -> tuple[Component, ...]:
