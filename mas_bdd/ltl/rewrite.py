@@ -68,11 +68,12 @@ def _nnf(f: Formula, negate: bool, keep: bool, memo: dict[tuple[Formula, bool], 
     return got
 
 
+@lru_cache(maxsize=1 << 14)
 def balance(f: Formula) -> Formula:
     """The same formula with every chain of `&` and of `|` regrouped as a balanced tree
     (associativity), so that a chain of n operands is log2 n levels deep, not n: the
     recursive rewrites below then need a stack as deep as the formula's nesting only.
-    Iterative, as the chains may be long."""
+    Iterative, as the chains may be long; cached, as the translator starts with it."""
     out: dict[Formula, Formula] = {}
     parts: dict[Formula, list[Formula]] = {}
     stack = [(f, False)]
@@ -114,8 +115,9 @@ def _balanced(op: Op, operands: list[Formula]) -> Formula:
     return level[0]
 
 
+@lru_cache(maxsize=1 << 14)
 def height(f: Formula) -> int:
-    """Levels of the syntax tree (iterative)."""
+    """Levels of the syntax tree (iterative; cached, as the translator starts with it)."""
     levels: dict[Formula, int] = {}
     for g in f.subformulas():
         levels[g] = 1 + max((levels[a] for a in g.args), default=0)
