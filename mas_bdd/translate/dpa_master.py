@@ -39,8 +39,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable
 from itertools import combinations
-from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 from ..ltl import FALSE, TRUE, Formula, Op, conj, disj, simplify
 from .dpa_af import MU, NU, AfEngine, trim
@@ -149,9 +148,9 @@ def _rebuilt(f: Formula, args: tuple[Formula, ...]) -> Formula:
     return f
 
 
-@dataclass(frozen=True)
-class Component:
-    """A state of the accepting (deterministic) part of the limit-deterministic automaton.
+class Component(NamedTuple):
+    """A state of the accepting (deterministic) part of the limit-deterministic automaton
+    (a named tuple: made and hashed at C speed, as the construction interns many).
 
     `safety`: the ν-obligation S still to hold (the run dies when it becomes false);
     `monitors`: the obligations F(ψ[Y]μ), ψ in X, visited round robin; `index`, `pending`:
