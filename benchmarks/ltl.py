@@ -328,8 +328,9 @@ def write_markdown(path: Path, result: dict[str, Any]) -> None:
         f"{result['date']}. Times are medians of {result['runs']} translations (ms), each "
         "from a fresh parse; every automaton was checked deterministic and complete and "
         f"compared with `holds_on_lasso` on {result['lassos']} random lassos. The later "
-        "translations of a formula find its rewritings (`nnf`, `simplify`, `reduce`) "
-        "remembered from the first; the summary's \"median first\" is of the first "
+        "translations of a formula find its rewritings (`nnf`, `simplify`, `reduce` and "
+        "the Master Theorem's substitutions) remembered from the first; the summary's "
+        "\"median first\" is of the first "
         "translation of each formula, the cost of a formula new to the process.",
         "",
     ]
