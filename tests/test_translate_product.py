@@ -15,7 +15,7 @@ from seeds import fresh
 from mas_bdd.automata.digraph import sccs
 from mas_bdd.ltl import conj, disj, holds_on_lasso, nnf, parse, random_formula, simplify
 from mas_bdd.translate.dpa import _explicit, _Shared
-from mas_bdd.translate.dpa_product import _kind_of, complement, conjunction, disjunction
+from mas_bdd.translate.dpa_product import _as_kind, complement, conjunction, disjunction
 
 ATOMS = ("a", "b", "c")
 
@@ -51,12 +51,14 @@ def _kinds(factors, dual):
     complemented factors for a disjunction) as, in its order of preference: one kind
     for all, else Büchi before co-Büchi, else (a parity factor) co-Büchi or parity."""
     factors = [(s, complement(c) if dual else c) for s, c, _ in factors]
+    can = [{k for k in ("buchi", "cobuchi") if _as_kind(s, c, k) is not None}
+           for s, c in factors]
     for kind in ("buchi", "cobuchi"):
-        if all(_kind_of(s, c, (kind,))[0] == kind for s, c in factors):
+        if all(kind in ks for ks in can):
             return [kind] * len(factors)
-    read = [_kind_of(s, c, ("buchi", "cobuchi"))[0] for s, c in factors]
+    read = [min(ks) if ks else "parity" for ks in can]  # "buchi" < "cobuchi"
     if "parity" in read:
-        read = [_kind_of(s, c, ("cobuchi",))[0] for s, c in factors]
+        read = ["cobuchi" if "cobuchi" in ks else "parity" for ks in can]
     return read
 
 

@@ -63,38 +63,34 @@ def complement(colour: list[list[int]]) -> list[list[int]]:
 
 def _combine(factors: Sequence[Explicit], max_states: int,
              join: Callable[..., Any]) -> Explicit | None:
-    for kind in ("buchi", "cobuchi"):  # one kind for all (weak factors count as either)
-        colours = [_as_kind(s, c, kind) for s, c, _ in factors]
-        if all(c is not None for c in colours):
-            return _product(factors, colours, [kind] * len(factors), join, max_states)
-    read = [_kind_of(s, c, ("buchi", "cobuchi")) for s, c, _ in factors]
-    if any(kind == "parity" for kind, _ in read):  # then weak factors count as co-Büchi
-        read = [_kind_of(s, c, ("cobuchi",)) for s, c, _ in factors]
-        if sum(kind == "parity" for kind, _ in read) > 1:
-            return None
-    return _product(factors, [c for _, c in read], [kind for kind, _ in read], join,
-                    max_states)
+    read = [(_as_kind(s, c, "buchi"), _as_kind(s, c, "cobuchi")) for s, c, _ in factors]
+    for i, kind in enumerate(("buchi", "cobuchi")):  # one kind for all (weak: either)
+        if all(r[i] is not None for r in read):
+            return _product(factors, [r[i] for r in read], [kind] * len(factors), join,
+                            max_states)
+    if all(b is not None or cb is not None for b, cb in read):  # Büchi and co-Büchi
+        kinds = ["buchi" if b is not None else "cobuchi" for b, _ in read]
+        colours = [b if b is not None else cb for b, cb in read]
+    elif sum(cb is None for _, cb in read) == 1:  # one parity factor (weak: co-Büchi)
+        kinds = ["cobuchi" if cb is not None else "parity" for _, cb in read]
+        colours = [cb if cb is not None else _shifted(f[1])
+                   for (_, cb), f in zip(read, factors, strict=True)]
+    else:
+        return None
+    return _product(factors, colours, kinds, join, max_states)
 
 
-def _kind_of(succ: list[list[int]], colour: list[list[int]], kinds: tuple[str, ...]
-             ) -> tuple[str, list[list[int]]]:
-    """The first of `kinds` ("buchi", "cobuchi") the automaton is, with its colours as
-    `_as_kind` gives them, else "parity" with the colours shifted down by an even number
-    to start at 0 or 1."""
-    for kind in kinds:
-        got = _as_kind(succ, colour, kind)
-        if got is not None:
-            return kind, got
+def _shifted(colour: list[list[int]]) -> list[list[int]]:
+    """The colours shifted down by an even number (parities kept) to start at 0 or 1."""
     low = min(c for row in colour for c in row) // 2 * 2
-    return "parity", [[c - low for c in row] for row in colour]
+    return [[c - low for c in row] for row in colour]
 
 
 def _as_kind(succ: list[list[int]], colour: list[list[int]], kind: str
              ) -> list[list[int]] | None:
     """The colours as Büchi ({0, 1}) or co-Büchi ({1, 2}) colours, or None if the automaton
     is not of that kind. Edges on no cycle may take any colour."""
-    low = min(c for row in colour for c in row) // 2 * 2  # an even shift keeps parities
-    colour = [[c - low for c in row] for row in colour]
+    colour = _shifted(colour)
     used = {c for row in colour for c in row}
     if kind == "buchi" and used <= {0, 1} or kind == "cobuchi" and used <= {1, 2}:
         return colour
