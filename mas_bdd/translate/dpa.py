@@ -271,9 +271,9 @@ def _race(g: Formula, shared: _Shared, max_states: int, edges: bool
         limit = min(2 * limit, max_states)
     first = next(k for k, b in enumerate(sides) if b.done)
     got = _side(sides[first], first, edges)
-    if len(sides) == 1 and _fewest(got, edges):
-        return got
     if len(sides) == 1:
+        if _fewest(got, edges):
+            return got
         sides.append(shared.builder(formulas[1]))
     sides[1 - first].expand(min(max_states, RIVAL_FACTOR * len(sides[first].macros)))
     candidates = [got if k == first else _side(b, k, edges)
