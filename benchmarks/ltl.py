@@ -49,6 +49,7 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # measure the checkout this script belongs to
 
+from mas_bdd._compiled import compiled_modules  # noqa: E402
 from mas_bdd.ltl import holds_on_lasso, parse, random_formula  # noqa: E402
 from mas_bdd.translate import TranslationError, translate  # noqa: E402
 
@@ -317,6 +318,11 @@ def _summary_row(name: str, s: dict[str, Any]) -> str:
             f"{s['disagreements']} |")
 
 
+def _compiled_text(machine: dict[str, Any]) -> str:
+    count = machine["compiled_modules"]
+    return f"{count} modules compiled (setup.py)" if count else "pure Python"
+
+
 def write_markdown(path: Path, result: dict[str, Any]) -> None:
     lines = [
         "# LTL translation benchmark",
@@ -325,7 +331,8 @@ def write_markdown(path: Path, result: dict[str, Any]) -> None:
         f"{_seeds_option(result)}`, {result['random_count']} random formulas per seed, on "
         f"{result['machine']['platform']}, "
         f"Python {result['machine']['python']}, {result['machine']['cpus']} CPUs, "
-        f"{result['date']}. Times are medians of {result['runs']} translations (ms), each "
+        f"{_compiled_text(result['machine'])}, {result['date']}. Times are medians of "
+        f"{result['runs']} translations (ms), each "
         "from a fresh parse; every automaton was checked deterministic and complete and "
         f"compared with `holds_on_lasso` on {result['lassos']} random lassos. The later "
         "translations of a formula find its rewritings (`nnf`, `simplify`, `reduce` and "
@@ -479,6 +486,7 @@ def main(argv: list[str] | None = None) -> int:
         "all": _summary(everything),
     }
     result["spot_totals"] = _spot_totals(everything)
+    result["machine"]["compiled_modules"] = len(compiled_modules())
     timed = [r for r in everything if r["time"] is not None]
     result["slowest"] = sorted(timed, key=lambda r: -r["time"])[:5]
     if args.baseline:

@@ -6,7 +6,10 @@ imported from its layer on first use (``mas_bdd.synthesize`` loads the pipeline 
 ``import mas_bdd`` and the command line start fast.
 """
 
+from mas_bdd import _compiled
 from mas_bdd._lazy import lazy_exports
+
+_compiled.install(__name__)  # before any compiled module is imported
 
 __version__ = "0.1.0"
 

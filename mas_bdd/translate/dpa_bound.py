@@ -25,6 +25,7 @@ from __future__ import annotations
 
 from collections.abc import Hashable, Sequence
 
+from .._compiled import checkpoint
 from ..automata.digraph import reachable, reverse, sccs
 from .dpa_edges import letter_classes
 
@@ -135,6 +136,7 @@ def _refined(succ: list[list[int]], block: list[int]) -> list[int]:
     in distinct blocks only when some word leads them to states of distinct keys."""
     count = len(set(block))
     while True:
+        checkpoint()
         ids: dict[tuple[int, ...], int] = {}
         block = [ids.setdefault((block[q], *[block[d] for d in row]), len(ids))
                  for q, row in enumerate(succ)]
@@ -154,6 +156,7 @@ def _differing(succ: list[list[int]], colour: list[list[int]],
     edges: list[list[tuple[int, int, int]]] = []
     i = 0
     while i < len(nodes):
+        checkpoint()
         p, q = nodes[i]
         out = []
         for dp, dq, cp, cq in zip(succ[p], succ[q], colour[p], colour[q], strict=True):

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from .._compiled import checkpoint
 from ..automata.digraph import sccs
 
 __all__ = ["cycle_edge_colours", "letter_classes", "reduce_edge_colours", "split"]
@@ -80,6 +81,7 @@ def reduce_edge_colours(succ: Sequence[Sequence[int]], colour: Sequence[Sequence
     tops: list[tuple[list[Group], int]] = []
     work = [(_groups(succ, colour), 0, True)]
     while work:
+        checkpoint()
         groups, base, top = work.pop()
         for comp in _internal(groups, n):
             least = min(g[2] for g in comp)

@@ -12,6 +12,7 @@ from __future__ import annotations
 from itertools import repeat
 from typing import Any
 
+from .._compiled import checkpoint
 from ..automata.digraph import cyclic, sccs
 from ..ltl import Formula
 from .dpa_af import AfEngine
@@ -64,6 +65,7 @@ class Builder:
         self.master_succ: list[list[int]] = []
         i = 0
         while i < len(self.masters):
+            checkpoint()
             out = []
             for d in e.row(self.masters[i]):
                 k = index.get(d)
@@ -209,6 +211,7 @@ class Builder:
         macros, index, succ = self.macros, self.macro_index, self.macro_succ
         moves, scc_of = self._moves, self.scc_of
         while len(succ) < len(macros) and len(macros) < limit:
+            checkpoint()
             m, runs = macros[len(succ)]
             # per letter, each component's step
             columns = (zip(*[self._component_row(c) for c in runs], strict=True) if runs

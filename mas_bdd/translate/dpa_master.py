@@ -41,6 +41,7 @@ from collections.abc import Callable, Iterable
 from itertools import combinations
 from typing import Any, NamedTuple
 
+from .._compiled import checkpoint
 from ..ltl import FALSE, TRUE, Formula, Op, conj, disj, simplify
 from .dpa_af import MU, NU, AfEngine, trim
 
@@ -272,6 +273,7 @@ class Jumps:
         order: list[tuple] = []
         composed: dict[tuple[Any, ...], Any] = {}  # (`AfEngine.substitute`)
         for bits, xs in self._subset_bits(mus):
+            checkpoint()
 
             def image(t: Formula, bits: int = bits, xs: frozenset[Formula] = xs) -> Any:
                 key = (t, bits & relevant[t])

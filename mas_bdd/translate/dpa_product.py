@@ -30,6 +30,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from .._compiled import checkpoint
 from ..automata.digraph import sccs
 from ..ltl import Formula, conj, disj
 
@@ -126,6 +127,7 @@ def _product(factors: Sequence[Explicit], colours: list[list[list[int]]], kinds:
     colour: list[list[int]] = []
     i = 0
     while i < len(states):
+        checkpoint()
         qs, j = states[i]
         row, row_colours = [], []
         # per letter, the factors' successors and step colours (columns of their rows)

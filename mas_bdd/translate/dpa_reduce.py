@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from .._compiled import checkpoint
 from ..automata.digraph import cyclic, sccs
 
 __all__ = ["bisimulation_quotient", "reduce_colours"]
@@ -36,6 +37,7 @@ def reduce_colours(succ: Sequence[Sequence[int]], colour: Sequence[int]) -> list
     tops: list[tuple[list[int], int]] = []  # each cyclic SCC and its least new colour
     work = [(list(range(len(colour))), 0, True)]
     while work:
+        checkpoint()
         nodes, base, top = work.pop()
         for comp in sccs(adj, nodes):
             if not cyclic(adj, comp):
@@ -73,6 +75,7 @@ def bisimulation_quotient(
     block = _number([colour[q] for q in range(n)])
     count = max(block, default=-1) + 1  # `_number` numbers 0, 1, 2, … in order
     while True:
+        checkpoint()
         at = block.__getitem__
         refined = _number([(at(q), *map(at, succ[q])) for q in range(n)])
         new_count = max(refined, default=-1) + 1

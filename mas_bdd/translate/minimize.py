@@ -23,6 +23,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from .._compiled import checkpoint
 from ..automata.digraph import cyclic, sccs
 from .progression import Structure
 
@@ -38,6 +39,7 @@ def minimize_blocks(s: Structure, flags: Sequence[bool]) -> tuple[Structure, lis
     block = _number(colour)
     count = max(block) + 1
     while True:
+        checkpoint()
         at = block.__getitem__
         if rows is not None:
             keys: list[Any] = [(at(q), *map(at, rows[q])) for q in range(len(block))]

@@ -21,6 +21,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from .._compiled import checkpoint
 from ..automata import new_manager
 from ..ltl import FALSE, TRUE, Formula, Op, conj, disj, neg, simplify
 from .errors import TranslationError
@@ -148,6 +149,7 @@ def explore(f: Formula, aps: Sequence[str], labels: Any, max_states: int) -> Str
     every = (1 << len(names)) - 1
     q = 0
     while q < len(states):
+        checkpoint()
         out: dict[int, Any] = {}
         row = [0] * (every + 1) if rows is not None else []
         # (successor, label so far, letter bits fixed so far, their values)

@@ -17,6 +17,7 @@ from collections import deque
 from collections.abc import Callable
 from typing import Any
 
+from .._compiled import checkpoint
 from ..automata.digraph import cyclic, sccs
 from ..ltl import Formula, holds_on_lasso
 from .progression import Structure
@@ -29,6 +30,7 @@ def weak_flags(s: Structure, f: Formula, labels: Any) -> list[bool]:
     from_initial = _shortest_paths(s, 0, lambda q: True)
     flags = [False] * len(s.edges)
     for scc in sccs([list(out) for out in s.edges]):
+        checkpoint()
         q = min(scc)
         if not cyclic(s.edges, scc):
             continue
