@@ -440,3 +440,16 @@ def test_shared_subformulas_print_as_unshared_ones():
     for _ in range(3000):
         deep, text = Formula(Op.X, (Formula(Op.AND, (deep, b)),)), f"X({text} & F c)"
     assert str(deep) == text
+
+
+def test_tokens_have_every_field_of_larks_tokens():
+    """`lexer._token` sets lark's token fields itself (lark's constructor is slow): none
+    may be left unset, whatever lark version declares them."""
+    import lark
+
+    from mas_bdd.ltl.lexer import tokens
+
+    for tok in tokens('F[1..2] "x y" U !b'):
+        for field in lark.Token.__slots__:
+            getattr(tok, field)  # AttributeError if left unset
+        assert tok.value == str(tok)

@@ -113,27 +113,34 @@ class _ToFormula(Transformer):
     def group(self, children: list) -> Formula:
         return children[0]
 
-    def binop(self, children: list) -> Token:
-        return children[0]
+    def links(self, children: list) -> list:
+        """Operands and operator tokens alternating, one list for the whole chain."""
+        first, op, operand = children
+        if type(first) is list:
+            first.append(op)
+            first.append(operand)
+            return first
+        return [first, op, operand]
 
     def chain(self, children: list) -> Formula:
-        """Operands and operators alternating, nested by precedence (shunting-yard): an
-        operator first applies the ones before it that bind tighter, or as tight when its
-        level folds left."""
-        operands: list[Formula] = [children[0]]
+        """The chain's operands and operators (`links`) nested by precedence
+        (shunting-yard): an operator first applies the ones before it that bind tighter,
+        or as tight when its level folds left."""
+        links = children[0]
+        operands: list[Formula] = [links[0]]
         operators: list[tuple[int, Op]] = []
 
         def apply() -> None:
             right = operands.pop()
             operands.append(Formula(operators.pop()[1], (operands.pop(), right)))
 
-        for i in range(1, len(children), 2):
-            level, op = _BINARY[children[i].type]
+        for i in range(1, len(links), 2):
+            level, op = _BINARY[links[i].type]
             while operators and (operators[-1][0] > level or
                                  operators[-1][0] == level and level not in _RIGHT):
                 apply()
             operators.append((level, op))
-            operands.append(children[i + 1])
+            operands.append(links[i + 1])
         while operators:
             apply()
         return operands[0]

@@ -50,7 +50,11 @@ class Token(_LarkToken):
 
 def _token(kind: str, text: str, pos: int, name: str = "",
            bounds: tuple[int, int | None] = (0, 0)) -> Token:
-    tok = Token(kind, text, pos)
+    # lark's fields set here, as `Token(kind, text, pos)` would: lark's constructor is
+    # two Python calls (it checks for a deprecated keyword), a noticeable part of a parse
+    tok = str.__new__(Token, text)
+    tok.type, tok.value, tok.start_pos = kind, text, pos
+    tok.line = tok.column = tok.end_line = tok.end_column = tok.end_pos = None
     tok.name = name
     tok.bounds = bounds
     return tok
