@@ -8,10 +8,11 @@ from typing import Any
 from mas_bdd._dd import autoref, cudd
 
 _backend = cudd if cudd is not None else autoref  # dd's pure-Python BDD without CUDD
-# Automata are small: a 4 MiB estimate makes a CUDD manager ~500x faster to create than
-# CUDD's default, 0.02 against 10 ms (it is a sizing hint, not a limit: tables still grow).
+# Automata are small: a 1 MiB estimate makes a CUDD manager ~600x faster to create than
+# CUDD's default, 0.016 against 10 ms (a sizing hint, not a limit: tables and cache grow;
+# the translator makes two managers per formula, and its heaviest formulas are no slower).
 _OPTIONS: dict[str, int] = (
-    {"memory_estimate": 2**22, "initial_cache_size": 2**10} if cudd is not None else {})
+    {"memory_estimate": 2**20, "initial_cache_size": 2**8} if cudd is not None else {})
 
 __all__ = ["BACKEND", "SCRATCH_MEMORY", "label_cubes", "new_manager", "outgrew"]
 
