@@ -155,6 +155,7 @@ def explore(f: Formula, aps: Sequence[str], labels: Any, max_states: int) -> Str
         # (successor, label so far, letter bits fixed so far, their values)
         pending = [(prog.step(states[q]), labels.true, 0, 0)]
         while pending:  # split on the letter variables the successor still depends on
+            checkpoint()  # one state of a wide formula splits on many variables
             u, cond, fixed, value = pending.pop()
             # The letter variables are declared first (l0, l1, …) and the manager never
             # reorders: if u reads one, its top variable is the first of them it reads.
