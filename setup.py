@@ -60,14 +60,17 @@ def extensions() -> list:
     """The extensions of `COMPILED`, optional (a module that fails to compile stays pure
     Python); none if pure Python is asked for or Cython is missing."""
     Path(SOURCES).unlink(missing_ok=True)  # no record: no extension is used
-    if os.environ.get("MAS_BDD_PURE_PYTHON"):
+    if os.environ.get("MAS_BDD_PURE_PYTHON") == "1":
         return []
     try:
         from Cython.Build import cythonize
     except ImportError:
         return []
     # annotation_typing off: annotations stay hints, as in Python (no C types from them)
-    built = cythonize(COMPILED, build_dir="build/cython", quiet=True,
+    # force: the C of every module from its source as it is now, whatever the files' times
+    # (an edited source older than its C, as `cp -p` or `tar -x` leave it, would otherwise
+    # keep its old extension, under the new source's hash)
+    built = cythonize(COMPILED, build_dir="build/cython", quiet=True, force=True,
                       compiler_directives={"language_level": 3, "annotation_typing": False})
     for extension in built:
         extension.optional = True

@@ -53,7 +53,7 @@ class _Finder(importlib.abc.MetaPathFinder):
 
     def _fresh(self, name: str, source: Path) -> bool:
         """Whether the extension of module `name` was built from `source` as it is now."""
-        if os.environ.get("MAS_BDD_PURE_PYTHON"):
+        if os.environ.get("MAS_BDD_PURE_PYTHON") == "1":
             return False
         built = _hashes(self.record).get(name)
         if built == hashlib.sha256(source.read_bytes()).hexdigest():

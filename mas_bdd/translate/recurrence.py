@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from .._compiled import checkpoint
 from ..automata import Acceptance, AcceptanceKind, Automaton, new_manager
 from ..ltl import Formula, Op
 
@@ -62,9 +63,13 @@ def recurrence_automaton(g: Formula, aps: tuple[str, ...], transition_based: boo
 def _strongest(waits: list[Any], false: Any) -> list[Any]:
     """The b_i that no other one implies: GF b_i & GF b_j is GF b_i when b_i implies b_j
     (of equal ones the first stays)."""
-    return [u for i, u in enumerate(waits)
-            if not any(j != i and v & ~u == false and (u & ~v != false or j < i)
-                       for j, v in enumerate(waits))]
+    kept = []
+    for i, u in enumerate(waits):
+        checkpoint()  # k^2 implications in all
+        if not any(j != i and v & ~u == false and (u & ~v != false or j < i)
+                   for j, v in enumerate(waits)):
+            kept.append(u)
+    return kept
 
 
 def _operands(g: Formula, op: Op) -> list[Formula]:
@@ -116,6 +121,7 @@ def _round_robin(aps: tuple[str, ...], labels: Any, waits: list[Any], acceptance
     done = 0 if transition_based else k  # where a completed round goes
     edges, edge_marks = [], []
     for q in range(k if transition_based else k + 1):
+        checkpoint()
         start = 0 if q == k else q
         out, out_marks = [], []
         passed = labels.true  # the letters that get past waits[start..m-1]
